@@ -1,0 +1,244 @@
+"""The run configuration: Pydantic models whose defaults are the thesis's scene (SPEC section 5).
+
+Every field states its unit. Invalid input is rejected with the field and the bound it broke.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+MAX_FREE_DISKS = 2_000_000
+MAX_STEPS = 10**12
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SceneConfig(_Section):
+    """Geometry of the shear cell, in disk diameters."""
+
+    width: int = Field(4, ge=3, le=1_000_000,
+                       description="wall disks per row W (TWID); cell period L = W d [-]")
+    rows: int = Field(3, ge=1, le=10_000, description="rows of the initial free-disk lattice (NHT) [-]")
+    cols: int = Field(3, ge=1, le=1_000_000,
+                      description="columns of the initial free-disk lattice (NWID), at most width [-]")
+    jitter: float = Field(0.0, ge=0.0, le=0.05,
+                          description="random initial displacement, uniform in +-jitter d, seeded by run.seed [d]")
+
+
+class ParticlesConfig(_Section):
+    """The disks and their contact law."""
+
+    diameter: float = Field(0.001, gt=0.0, le=1.0, description="disk diameter d (D) [m]")
+    mass: float = Field(5e-7, gt=0.0, le=1e3, description="disk mass m (M) [kg]")
+    k_load: float = Field(45000.0, gt=0.0, le=1e12, description="loading stiffness K1 [N/m]")
+    restitution: float | None = Field(
+        None, gt=0.0, le=1.0,
+        description="binary-collision restitution e; sets K2 = K1 / e^2 (default 0.7) [-]")
+    k_unload: float | None = Field(
+        None, gt=0.0, le=1e14,
+        description="unloading stiffness K2 >= K1, instead of restitution [N/m]")
+
+    @model_validator(mode="after")
+    def _one_unloading_rule(self) -> "ParticlesConfig":
+        if self.restitution is not None and self.k_unload is not None:
+            raise ValueError("give particles.restitution or particles.k_unload, not both")
+        if self.k_unload is not None and self.k_unload < self.k_load:
+            raise ValueError(f"particles.k_unload = {self.k_unload:g} N/m must be >= "
+                             f"particles.k_load = {self.k_load:g} N/m (restitution <= 1)")
+        return self
+
+    @property
+    def k2(self) -> float:
+        """Unloading stiffness K2 [N/m]."""
+        if self.k_unload is not None:
+            return self.k_unload
+        e = 0.7 if self.restitution is None else self.restitution
+        return self.k_load / (e * e)
+
+
+class DriveConfig(_Section):
+    """How the top block drives the flow."""
+
+    shear_speed: float | None = Field(
+        None, ge=0.0, le=1e4, description="horizontal speed of the top block u (VXT), default 5 [m/s]")
+    shear_speed_d_per_s: float | None = Field(
+        None, ge=0.0, le=1e9, description="the same in diameters per second, instead of shear_speed [d/s]")
+    overburden: float = Field(2000.0, gt=0.0, le=1e10,
+                              description="overburden pressure P; m_top = P W d^2 / g [Pa]")
+    gravity: float = Field(9.81, gt=0.0, le=1e4, description="gravity on the top block g (G) [m/s^2]")
+    gravity_on_disks: bool = Field(False, description="let gravity act on the free disks too (not in the thesis)")
+
+    @model_validator(mode="after")
+    def _one_speed(self) -> "DriveConfig":
+        if self.shear_speed is not None and self.shear_speed_d_per_s is not None:
+            raise ValueError("give drive.shear_speed or drive.shear_speed_d_per_s, not both")
+        return self
+
+
+class NumericsConfig(_Section):
+    """Integration and search."""
+
+    dt: float = Field(1e-7, gt=0.0, le=1.0, description="fixed time step while contacts are active (STEP) [s]")
+    integrator: Literal["verlet", "snoflo1988"] = Field(
+        "verlet", description="velocity Verlet, or the thesis's x += v dt + a dt^2/2, v += a dt")
+    contact_law: Literal["walton_braun", "snoflo1988"] = Field(
+        "walton_braun", description="documented Walton-Braun law, or the rule the thesis's program ran")
+    free_flight: bool = Field(True, description="jump across stretches with no overlapping pair")
+    check_stability: bool = Field(True, description="reject dt beyond the integrator's stability limit")
+    neighbour_search: Literal["auto", "all_pairs", "cell_list"] = Field(
+        "auto", description="auto: all pairs up to 64 free disks, a cell-built Verlet list above")
+    skin: float = Field(0.3, gt=0.0, le=0.45, description="Verlet-list skin [d]")
+    overlap_limit: float = Field(0.1, gt=0.0, le=0.5,
+                                 description="largest overlap treated as valid soft-disk contact [d]")
+    max_flow_depth: float | None = Field(
+        None, gt=1.0, le=1e6, description="top-block height at which it has flown off, default 4 (rows + 1) [d]")
+
+
+class RunOptions(_Section):
+    """How long, how averaged, how seeded."""
+
+    duration: float = Field(1.0, gt=0.0, le=1e4, description="simulated time [s]")
+    interval: float = Field(0.5, gt=0.0, le=1e4, description="averaging interval (LOOP) [s]")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of the initial jitter [-]")
+    warmup_intervals: int = Field(0, ge=0, description="intervals left out of the run's mean [-]")
+    profile_bin: float = Field(0.25, gt=0.0, le=10.0, description="height of the y-profile bins [d]")
+    profile_every: float = Field(1e-5, gt=0.0, le=1.0,
+                                 description="simulated time between profile samples [s]")
+
+
+class RunConfig(_Section):
+    """A complete, validated SNOFLO run."""
+
+    scene: SceneConfig = SceneConfig()
+    particles: ParticlesConfig = ParticlesConfig()
+    drive: DriveConfig = DriveConfig()
+    numerics: NumericsConfig = NumericsConfig()
+    run: RunOptions = RunOptions()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "RunConfig":
+        sc, rn = self.scene, self.run
+        if sc.cols > sc.width:
+            raise ValueError(f"scene.cols = {sc.cols} is wider than the cell: at most scene.width = {sc.width}")
+        if self.n_free > MAX_FREE_DISKS:
+            raise ValueError(f"scene.rows x scene.cols = {self.n_free} free disks exceeds {MAX_FREE_DISKS}")
+        if rn.interval > rn.duration:
+            raise ValueError(f"run.interval = {rn.interval:g} s exceeds run.duration = {rn.duration:g} s")
+        n = rn.duration / rn.interval
+        if abs(n - round(n)) > 1e-9 * n:
+            raise ValueError(f"run.duration = {rn.duration:g} s is not a whole number of "
+                             f"run.interval = {rn.interval:g} s")
+        if rn.warmup_intervals >= self.n_intervals:
+            raise ValueError(f"run.warmup_intervals = {rn.warmup_intervals} leaves none of the "
+                             f"{self.n_intervals} intervals")
+        if self.expected_steps > MAX_STEPS:
+            raise ValueError(f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds {MAX_STEPS:.0e}")
+        limit = self.stability_limit
+        if self.numerics.check_stability and self.dt_over_tc > limit:
+            raise ValueError(
+                f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, above the "
+                f"{self.numerics.integrator} stability limit {limit:.3g} (omega_max dt < 2 for "
+                f"K2 = {self.particles.k2:.4g} N/m between two free disks): use dt <= "
+                f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false")
+        return self
+
+    # --- derived values ---------------------------------------------------------------------
+    @property
+    def n_free(self) -> int:
+        """Free disks [-]."""
+        return self.scene.rows * self.scene.cols
+
+    @property
+    def n_intervals(self) -> int:
+        """Averaging intervals in the run [-]."""
+        return int(round(self.run.duration / self.run.interval))
+
+    @property
+    def shear_speed(self) -> float:
+        """Top-block speed u [m/s]."""
+        dr = self.drive
+        if dr.shear_speed_d_per_s is not None:
+            return dr.shear_speed_d_per_s * self.particles.diameter
+        return 5.0 if dr.shear_speed is None else dr.shear_speed
+
+    @property
+    def top_mass(self) -> float:
+        """m_top = P W d^2 / g [kg]."""
+        d = self.particles.diameter
+        return self.drive.overburden * self.scene.width * d * d / self.drive.gravity
+
+    def contact_time_for(self, reduced_mass: float) -> float:
+        """(pi/2)(sqrt(mu/K1) + sqrt(mu/K2)) [s]."""
+        p = self.particles
+        return 0.5 * math.pi * (math.sqrt(reduced_mass / p.k_load) + math.sqrt(reduced_mass / p.k2))
+
+    @property
+    def contact_time(self) -> float:
+        """Binary contact time t_c of two free disks (mu = m/2) [s]."""
+        return self.contact_time_for(0.5 * self.particles.mass)
+
+    @property
+    def dt_over_tc(self) -> float:
+        """Steps per contact, inverted [-]."""
+        return self.numerics.dt / self.contact_time
+
+    @property
+    def stability_limit(self) -> float:
+        """Largest dt/t_c: omega_max dt = 2 for K2 and mu = m/2 (Verlet's linear limit) [-]."""
+        omega = math.sqrt(self.particles.k2 / (0.5 * self.particles.mass))
+        return 2.0 / omega / self.contact_time
+
+    @property
+    def expected_steps(self) -> float:
+        """Upper bound of fixed steps, duration / dt (jumps make it fewer) [-]."""
+        return self.run.duration / self.numerics.dt
+
+    @property
+    def search(self) -> str:
+        """The neighbour search this scene uses: 'all_pairs' or 'cell_list'."""
+        if self.numerics.neighbour_search != "auto":
+            return self.numerics.neighbour_search
+        return "all_pairs" if self.n_free <= 64 else "cell_list"
+
+    def derived(self) -> dict:
+        """Derived values a user checks a config with (SI units)."""
+        return {
+            "n_free": self.n_free, "shear_speed": self.shear_speed,
+            "shear_speed_d_per_s": self.shear_speed / self.particles.diameter,
+            "k_unload": self.particles.k2, "top_mass": self.top_mass,
+            "contact_time": self.contact_time,
+            "contact_time_wall": self.contact_time_for(self.particles.mass),
+            "dt_over_tc": self.dt_over_tc, "stability_limit": self.stability_limit,
+            "expected_steps": self.expected_steps, "intervals": self.n_intervals,
+            "search": self.search,
+        }
+
+    def content_hash(self) -> str:
+        """SHA-256 of the canonical JSON form: equal configs, equal hashes."""
+        return hashlib.sha256(canonical_json(self).encode()).hexdigest()
+
+
+def canonical_json(config: RunConfig) -> str:
+    """Sorted, explicit JSON of a config (defaults written out)."""
+    return json.dumps(config.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read a RunConfig from a .toml or .json file."""
+    path = Path(path)
+    text = path.read_text()
+    if path.suffix.lower() == ".toml":
+        data = tomllib.loads(text)
+    elif path.suffix.lower() == ".json":
+        data = json.loads(text)
+    else:
+        raise ValueError(f"{path}: config files end in .toml or .json")
+    return RunConfig.model_validate(data)

@@ -1,0 +1,62 @@
+"""Turning a kernel status into a specific, loud error (SPEC section 6)."""
+from __future__ import annotations
+
+from .config import RunConfig
+from .layout import (FAIL_FLEW_OFF, FAIL_JUMP_OVERLAP, FAIL_LEFT_CELL, FAIL_LIST_OVERFLOW,
+                     FAIL_NONFINITE, FAIL_OVERLAP, I_INDEX, I_TIME, I_VALUE)
+
+CAUSES = {
+    FAIL_OVERLAP: "overlap",
+    FAIL_NONFINITE: "nonfinite",
+    FAIL_LEFT_CELL: "left_cell",
+    FAIL_FLEW_OFF: "flew_off",
+    FAIL_JUMP_OVERLAP: "jump_overlap",
+    FAIL_LIST_OVERFLOW: "list_overflow",
+}
+
+
+class SolverFailure(RuntimeError):
+    """A run left the model's validity; `cause` is a short key, `time` the simulated time [s]."""
+
+    def __init__(self, cause: str, message: str, time: float, value: float):
+        super().__init__(message)
+        self.cause = cause
+        self.time = time
+        self.value = value
+
+
+def _dt_hint(config: RunConfig) -> str:
+    ratio = config.dt_over_tc
+    if ratio > 0.1:
+        return f"dt/t_c = {ratio:.3g} is too large (about {1 / ratio:.0f} steps per contact)"
+    return (f"dt/t_c = {ratio:.3g} resolves contacts, so the load is too high for the "
+            f"stiffness (overburden {config.drive.overburden:g} Pa, K1 = {config.particles.k_load:g} N/m)")
+
+
+def describe(code: int, info, config: RunConfig) -> SolverFailure:
+    """The failure for kernel status `code` with its `info` vector."""
+    d = config.particles.diameter
+    value, index, t = float(info[I_VALUE]), int(info[I_INDEX]), float(info[I_TIME])
+    at = f"at t = {t:.6g} s"
+    if code == FAIL_OVERLAP:
+        msg = (f"overlap {value / d:.3g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
+               f"{_dt_hint(config)}")
+    elif code == FAIL_NONFINITE:
+        msg = f"non-finite state (disk {index}, value {value}) {at}: {_dt_hint(config)}"
+    elif code == FAIL_LEFT_CELL:
+        where = "below the floor" if value < 0 else "above the top row"
+        msg = (f"disk {index} left the cell {where} (y = {value / d:.3g} d) {at}: disks passed "
+               f"through each other, {_dt_hint(config)}")
+    elif code == FAIL_FLEW_OFF:
+        msg = (f"top block flew off: y_top = {value / d:.3g} d above the ceiling "
+               f"{config.numerics.max_flow_depth or 4 * (config.scene.rows + 1):g} d {at}; the "
+               f"overburden {config.drive.overburden:g} Pa cannot hold the flow at "
+               f"{config.shear_speed:g} m/s (raise numerics.max_flow_depth if this is intended)")
+    elif code == FAIL_JUMP_OVERLAP:
+        msg = (f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "
+               f"approach, {at}")
+    elif code == FAIL_LIST_OVERFLOW:
+        msg = f"neighbour list overflow: capacity {int(value)} pairs {at}"
+    else:
+        msg = f"solver status {code} {at}"
+    return SolverFailure(CAUSES.get(code, "unknown"), msg, t, value)

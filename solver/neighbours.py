@@ -1,0 +1,185 @@
+"""Pair lists: every pair for small scenes, a cell-built Verlet list for large ones.
+
+Both are sorted by (i, partner) with i a free disk and partner > i (free) or a wall disk, and
+carry the per-pair contact history row by row. A Verlet list holds every pair within d + skin
+when it is built and stays valid while no disk (nor the top row) has moved more than skin / 2.
+"""
+import math
+
+import numpy as np
+
+from .contact import reset_history
+from .geometry import min_image, partner_position, wrap
+from .jit import inlined, kernel
+from .layout import N_HIST, P_D, P_L, P_SKIN, P_W, T_DRIFT, T_X, T_Y, T_Y_REF
+
+
+def all_pairs(n_free, n_wall):
+    """Every free-free pair (i < j) and every free-wall pair, sorted: (pair_i, pair_j)."""
+    ii, jj = [], []
+    for i in range(n_free):
+        partners = list(range(i + 1, n_free)) + list(range(n_free, n_free + 2 * n_wall))
+        ii.extend([i] * len(partners))
+        jj.extend(partners)
+    return np.asarray(ii, dtype=np.int64), np.asarray(jj, dtype=np.int64)
+
+
+def empty_history(n_pairs):
+    """History rows of pairs that have never touched."""
+    hist = np.zeros((n_pairs, N_HIST))
+    hist[:, 2:4] = np.inf
+    return hist
+
+
+@inlined
+def list_is_stale(pos, ref_pos, top, params):
+    """True when some disk or the top row moved more than skin / 2 since the list was built."""
+    period = params[P_L]
+    limit2 = (0.5 * params[P_SKIN]) ** 2
+    dt_x = top[T_DRIFT]
+    dt_y = top[T_Y] - top[T_Y_REF]
+    if not dt_x * dt_x + dt_y * dt_y <= limit2:  # also true for a NaN reference
+        return True
+    for i in range(pos.shape[0]):
+        dx = min_image(pos[i, 0] - ref_pos[i, 0], period)
+        dy = pos[i, 1] - ref_pos[i, 1]
+        if dx * dx + dy * dy > limit2:
+            return True
+    return False
+
+
+@kernel
+def _insertion_sort(buf, n):
+    for a in range(1, n):
+        v = buf[a]
+        b = a - 1
+        while b >= 0 and buf[b] > v:
+            buf[b + 1] = buf[b]
+            b -= 1
+        buf[b + 1] = v
+
+
+@kernel
+def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, cell_h, buf):
+    """Partners of disk i within d + skin, ascending, into `buf`; returns their count."""
+    n_free = pos.shape[0]
+    n_wall = int(params[P_W])
+    d = params[P_D]
+    period = params[P_L]
+    reach = d + params[P_SKIN]
+    reach2 = reach * reach
+    xi = pos[i, 0]
+    yi = pos[i, 1]
+    n = 0
+    cx = cell_of[i] % nx
+    cy = cell_of[i] // nx
+    for oy in range(-1, 2):
+        gy = cy + oy
+        if gy < 0 or gy >= ny:
+            continue
+        for ox in range(-1, 2):
+            if nx < 3 and ox != 0 and (nx == 1 or ox == 1):
+                continue  # fewer than three columns: do not visit a column twice
+            gx = (cx + ox) % nx
+            c = gy * nx + gx
+            for q in range(cell_start[c], cell_start[c + 1]):
+                j = cell_disks[q]
+                if j <= i:
+                    continue
+                dx = min_image(pos[j, 0] - xi, period)
+                dy = pos[j, 1] - yi
+                if dx * dx + dy * dy < reach2:
+                    if n >= buf.shape[0]:
+                        return -1
+                    buf[n] = j
+                    n += 1
+    for row in range(2):
+        y_row = 0.0 if row == 0 else top[T_Y]
+        if abs(y_row - yi) >= reach:
+            continue
+        shift = 0.0 if row == 0 else top[T_X]
+        w0 = int(math.floor((xi - shift) / d - 0.5))
+        for k in range(-1, 3):
+            w = (w0 + k) % n_wall
+            j = n_free + row * n_wall + w
+            xj, yj = partner_position(j, pos, n_free, n_wall, d, period, top[T_X], top[T_Y])
+            dx = min_image(xj - xi, period)
+            dy = yj - yi
+            if dx * dx + dy * dy < reach2:
+                dup = False
+                for a in range(n):
+                    if buf[a] == j:
+                        dup = True
+                if not dup:
+                    if n >= buf.shape[0]:
+                        return -1
+                    buf[n] = j
+                    n += 1
+    _insertion_sort(buf, n)
+    return n
+
+
+@kernel
+def rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs):
+    """Rebuild the Verlet list in place, carrying over the history of pairs still listed.
+
+    Returns the new pair count, or -1 if the arrays' capacity is too small (state untouched).
+    """
+    n_free = pos.shape[0]
+    d = params[P_D]
+    reach = d + params[P_SKIN]
+    period = params[P_L]
+    nx = max(1, int(period / reach))
+    y_hi = max(top[T_Y], 0.0) + reach
+    cell_h = reach
+    ny = max(1, int(y_hi / cell_h) + 1)
+    cell_w = period / nx
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    cell_of = np.empty(n_free, dtype=np.int64)
+    for i in range(n_free):
+        gx = min(int(pos[i, 0] / cell_w), nx - 1)
+        gy = min(max(int(pos[i, 1] / cell_h), 0), ny - 1)
+        cell_of[i] = gy * nx + gx
+        counts[cell_of[i] + 1] += 1
+    for c in range(nx * ny):
+        counts[c + 1] += counts[c]
+    cell_start = counts.copy()
+    fill = counts[:-1].copy()
+    cell_disks = np.empty(n_free, dtype=np.int64)
+    for i in range(n_free):
+        cell_disks[fill[cell_of[i]]] = i
+        fill[cell_of[i]] += 1
+    capacity = pair_i.shape[0]
+    new_i = np.empty(capacity, dtype=np.int64)
+    new_j = np.empty(capacity, dtype=np.int64)
+    new_hist = np.empty((capacity, N_HIST))
+    buf = np.empty(64, dtype=np.int64)
+    m = 0
+    old = 0
+    for i in range(n_free):
+        n = _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, cell_h, buf)
+        if n < 0 or m + n > capacity:
+            return -1
+        for a in range(n):
+            j = buf[a]
+            new_i[m] = i
+            new_j[m] = j
+            while old < n_pairs and (pair_i[old] < i or (pair_i[old] == i and pair_j[old] < j)):
+                old += 1
+            if old < n_pairs and pair_i[old] == i and pair_j[old] == j:
+                for c in range(N_HIST):
+                    new_hist[m, c] = hist[old, c]
+            else:
+                reset_history(new_hist, m)
+            m += 1
+    for p in range(m):
+        pair_i[p] = new_i[p]
+        pair_j[p] = new_j[p]
+        for c in range(N_HIST):
+            hist[p, c] = new_hist[p, c]
+    for i in range(n_free):
+        ref_pos[i, 0] = pos[i, 0]
+        ref_pos[i, 1] = pos[i, 1]
+    top[T_DRIFT] = 0.0
+    top[T_Y_REF] = top[T_Y]
+    return m

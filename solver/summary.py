@@ -1,0 +1,91 @@
+"""A run's summary: per-interval rows, their mean after warm-up, and an honest uncertainty.
+
+The uncertainty is the standard error of the interval means (batch means, one batch per
+averaging interval): s / sqrt(n) with the sample standard deviation s; it needs two or more
+intervals and is NaN otherwise. Intervals are long against the flow's correlation time
+(thousands of collisions), which is what makes them independent batches.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+
+from .measure import MEASUREMENTS
+
+#: the thesis's quantities, in table order
+TABLE_COLUMNS = ("stress_ratio", "multi_stress_ratio", "shear_fraction", "contact_time_fraction",
+                 "multi_contact_time_fraction", "flow_depth_d")
+
+
+def mean_and_error(values: list[float]) -> tuple[float, float]:
+    """Mean and standard error of the finite values (NaN where undefined)."""
+    xs = [v for v in values if v is not None and math.isfinite(v)]
+    if not xs:
+        return math.nan, math.nan
+    mean = sum(xs) / len(xs)
+    if len(xs) < 2:
+        return mean, math.nan
+    var = sum((x - mean) ** 2 for x in xs) / (len(xs) - 1)
+    return mean, math.sqrt(var / len(xs))
+
+
+def summarize(config: dict, intervals: list[dict], warmup: int = 0, status: str = "completed") -> dict:
+    """The summary document: config, interval rows, mean and uncertainty per measurement."""
+    used = intervals[warmup:]
+    mean, err = {}, {}
+    for name in MEASUREMENTS:
+        mean[name], err[name] = mean_and_error([row[name] for row in used])
+    return {"config": config, "status": status, "intervals": intervals,
+            "warmup_intervals": warmup, "mean": mean, "uncertainty": err}
+
+
+def _clean(x):
+    """JSON has no NaN: undefined values become null."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_clean(v) for v in x]
+    return x
+
+
+def to_json(summary: dict) -> str:
+    """Strict JSON (NaN written as null)."""
+    return json.dumps(_clean(summary), indent=2)
+
+
+def to_csv(summary: dict) -> str:
+    """One row per interval, then the mean and the uncertainty rows."""
+    buf = io.StringIO()
+    cols = ["row", "t_start", "t_end", *MEASUREMENTS]
+    out = csv.writer(buf)
+    out.writerow(cols)
+    for k, row in enumerate(summary["intervals"]):
+        out.writerow([k, row["t_start"], row["t_end"], *(row[c] for c in MEASUREMENTS)])
+    for label in ("mean", "uncertainty"):
+        out.writerow([label, "", "", *(summary[label][c] for c in MEASUREMENTS)])
+    return buf.getvalue()
+
+
+def _fmt(x) -> str:
+    if isinstance(x, int):
+        return str(x)
+    if x is None or not math.isfinite(x):
+        return "-"
+    return f"{x:.4g}"
+
+
+def to_table(summary: dict) -> str:
+    """A plain-text table: measurements down, intervals and mean +- uncertainty across."""
+    rows = summary["intervals"]
+    head = ["measurement", *(f"{r['t_start']:g}-{r['t_end']:g} s" for r in rows), "mean", "+-"]
+    body = [[name, *(_fmt(r[name]) for r in rows), _fmt(summary["mean"][name]),
+             _fmt(summary["uncertainty"][name])] for name in MEASUREMENTS]
+    widths = [max(len(str(line[c])) for line in [head, *body]) for c in range(len(head))]
+    lines = ["  ".join(str(v).rjust(w) if c else str(v).ljust(w) for c, (v, w) in
+                       enumerate(zip(line, widths))) for line in [head, *body]]
+    lines.insert(1, "-" * len(lines[0]))
+    return f"status: {summary['status']}\n" + "\n".join(lines)
