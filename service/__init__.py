@@ -1,0 +1,1 @@
+"""SNOFLO service: the command line and the job service around the solver."""

@@ -1,0 +1,140 @@
+"""`snoflo`: run configs, read summaries, and check the contact law on one collision."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pydantic import ValidationError
+
+
+def _cmd_run(args) -> int:
+    from solver.config import load_config
+    from solver.failures import SolverFailure
+    from storage.runner import run_to_directory
+    from .progress import ProgressBar
+
+    config = load_config(args.config)
+    bar = ProgressBar(config.run.duration) if not args.quiet else None
+    try:
+        run_to_directory(config, Path(args.out), bar)
+    except SolverFailure as failure:
+        if bar:
+            bar.close()
+        print(f"snoflo: run failed: {failure}", file=sys.stderr)
+        return 3
+    if bar:
+        bar.close()
+    print(_render_summary(Path(args.out), "table"))
+    return 0
+
+
+def _render_summary(run_dir: Path, fmt: str) -> str:
+    from solver.summary import summarize, to_csv, to_json, to_table
+    from storage.results import read_results
+
+    res = read_results(run_dir)
+    meta = res["meta"]
+    warmup = meta["config"]["run"].get("warmup_intervals", 0)
+    warmup = min(warmup, max(len(res["intervals"]) - 1, 0))
+    summary = summarize(meta["config"], res["intervals"], warmup, meta.get("status", "unknown"))
+    if meta.get("error"):
+        summary["error"] = meta["error"]
+    return {"json": to_json, "csv": to_csv, "table": to_table}[fmt](summary)
+
+
+def _cmd_summary(args) -> int:
+    print(_render_summary(Path(args.dir), args.format))
+    return 0
+
+
+def _k_unload(k_load: float, restitution: float | None, k_unload: float | None) -> float:
+    return k_unload if k_unload is not None else k_load / restitution**2
+
+
+def _cmd_collide(args) -> int:
+    from solver.collision import collide
+
+    result = collide(args.k_load, _k_unload(args.k_load, args.restitution, args.k_unload),
+                     args.mass, args.dt, args.speed, args.integrator, args.contact_law,
+                     args.wall, args.diameter)
+    _print_mapping(result, args.json)
+    return 0
+
+
+def _cmd_calibrate(args) -> int:
+    from solver.collision import calibrate
+
+    result = calibrate(args.restitution, args.k_load, args.mass, args.dt, args.integrator,
+                       args.contact_law, args.wall)
+    _print_mapping(result, args.json)
+    return 0
+
+
+def _print_mapping(result: dict, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(result, indent=2))
+    else:
+        for key, value in result.items():
+            print(f"{key:24s} {value:.6g}")
+
+
+def _collision_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--k-load", type=float, default=45000.0, help="K1 [N/m]")
+    p.add_argument("--mass", type=float, default=5e-7, help="disk mass [kg]")
+    p.add_argument("--dt", type=float, default=1e-7, help="time step [s]")
+    p.add_argument("--integrator", choices=["verlet", "snoflo1988"], default="verlet")
+    p.add_argument("--contact-law", choices=["walton_braun", "snoflo1988"], default="walton_braun")
+    p.add_argument("--wall", action="store_true", help="hit a fixed wall disk (mu = m)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="snoflo", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run a config file (TOML or JSON) into a directory")
+    p.add_argument("config", help="run config, .toml or .json")
+    p.add_argument("--out", required=True, help="run directory to write")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("summary", help="print the summary of a run directory")
+    p.add_argument("dir")
+    p.add_argument("--format", choices=["table", "csv", "json"], default="table")
+    p.set_defaults(func=_cmd_summary)
+
+    p = sub.add_parser("collide", help="the isolated head-on collision")
+    _collision_options(p)
+    e = p.add_mutually_exclusive_group()
+    e.add_argument("--restitution", type=float, default=None, help="e; K2 = K1 / e^2")
+    e.add_argument("--k-unload", type=float, default=None, help="K2 [N/m]")
+    p.add_argument("--speed", type=float, default=1.0, help="impact speed [m/s]")
+    p.add_argument("--diameter", type=float, default=0.001, help="disk diameter [m]")
+    p.set_defaults(func=_cmd_collide)
+
+    p = sub.add_parser("calibrate", help="the K2 giving restitution E with this integrator")
+    _collision_options(p)
+    p.add_argument("--restitution", type=float, required=True, help="wanted e")
+    p.set_defaults(func=_cmd_calibrate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "command", None) == "collide" and args.restitution is None and args.k_unload is None:
+        args.restitution = 0.7
+    try:
+        return args.func(args)
+    except ValidationError as err:
+        print(f"snoflo: invalid config:\n{err}", file=sys.stderr)
+        return 2
+    except (ValueError, FileNotFoundError) as err:
+        print(f"snoflo: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

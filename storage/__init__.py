@@ -1,0 +1,1 @@
+"""SNOFLO storage: one run = one directory with its config, results and checkpoints."""

@@ -1,0 +1,47 @@
+"""Layout of a run directory: config.json, results.h5 (and checkpoints)."""
+from __future__ import annotations
+
+import json
+import os
+import uuid
+from importlib import metadata
+from pathlib import Path
+
+from solver.config import RunConfig
+from .results import fsync_dir
+
+CONFIG_NAME = "config.json"
+
+
+def package_version() -> str:
+    """Installed version of the snoflo distribution."""
+    try:
+        return metadata.version("snoflo")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    """Write JSON via a temporary file, fsync and rename."""
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.partial")
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=2, sort_keys=True)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    fsync_dir(path.parent)
+
+
+def write_config(run_dir: Path, config: RunConfig) -> None:
+    """Store the validated config with its content hash and the package version."""
+    write_json_atomic(Path(run_dir) / CONFIG_NAME, {
+        "config": config.model_dump(mode="json"), "config_hash": config.content_hash(),
+        "version": package_version(), "derived": config.derived()})
+
+
+def read_config(run_dir: Path) -> RunConfig:
+    """The config a run directory was made for."""
+    path = Path(run_dir) / CONFIG_NAME
+    if not path.exists():
+        raise FileNotFoundError(f"{run_dir} is not a run directory: no {CONFIG_NAME}")
+    return RunConfig.model_validate(json.loads(path.read_text())["config"])
