@@ -9,7 +9,7 @@ import math
 from .contact import pair_force
 from .geometry import min_image, wall_position
 from .jit import inlined, kernel
-from .layout import (H_D0, H_DMAX, H_F, H_S1, H_S2, P_D, P_K1, P_K2, P_L, P_LAW, P_W, T_X, T_Y)
+from .layout import (H_D0, H_DMAX, H_F, H_S1, H_S2, P_D, P_X_FLOOR, P_K1, P_K2, P_L, P_LAW, P_W, T_X, T_Y)
 
 # slots of the `out` vector filled by `evaluate_forces`
 E_FX = 0          # x force of the free disks on the top block [N]
@@ -38,6 +38,7 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
     k2 = params[P_K2]
     law = int(params[P_LAW])
     top_shift = top[T_X]
+    floor_shift = params[P_X_FLOOR]
     y_top = top[T_Y]
     for k in range(n_free):
         frc[k, 0] = 0.0
@@ -60,7 +61,7 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
             xj = pos[j, 0]
             yj = pos[j, 1]
         else:
-            xj, yj = wall_position(j - n_free, n_wall, d, period, top_shift, y_top)
+            xj, yj = wall_position(j - n_free, n_wall, d, period, floor_shift, top_shift, y_top)
         dy = yj - pos[i, 1]
         s1 = hist[p, H_S1]
         was_apart = s1 >= d

@@ -11,7 +11,7 @@ import math
 
 from .geometry import min_image, partner_position
 from .jit import inlined, kernel
-from .layout import P_D, P_DT, P_G, P_G_DISKS, P_L, P_U, P_W, T_VY, T_X, T_Y
+from .layout import P_D, P_DT, P_G, P_G_DISKS, P_L, P_U, P_W, P_X_FLOOR, T_VY, T_X, T_Y
 
 _ADVANCE_ITERATIONS = 64
 
@@ -86,7 +86,8 @@ def time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params, t_limit, per
     for p in range(n_pairs):
         i = pair_i[p]
         j = pair_j[p]
-        xj, yj = partner_position(j, pos, n_free, n_wall, d, period, top[T_X], top[T_Y])
+        xj, yj = partner_position(j, pos, n_free, n_wall, d, period, params[P_X_FLOOR],
+                                  top[T_X], top[T_Y])
         vxi, vyi, ayi = _body_motion(i, vel, n_free, n_wall, params, top)
         vxj, vyj, ayj = _body_motion(j, vel, n_free, n_wall, params, top)
         wx = vxj - vxi

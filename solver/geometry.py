@@ -1,7 +1,9 @@
 """Periodic geometry of the shear cell: wrapping, minimum image and wall-disk positions.
 
 Free disks have ids 0..N-1; the W bottom wall disks ids N..N+W-1 (x = (w + 1/2) d, y = 0);
-the W top wall disks ids N+W..N+2W-1 (x = (w + 1/2) d + top shift, y = y_top).
+the W top wall disks ids N+W..N+2W-1 (x = (w + 1/2) d + top shift, y = y_top). The floor
+row may carry an offset too (zero in the thesis scene; a shifted copy of a scene tests
+translation invariance).
 """
 from .jit import inlined
 
@@ -32,16 +34,16 @@ def min_image(dx, period):
 
 
 @inlined
-def wall_position(w, n_wall, d, period, top_shift, y_top):
+def wall_position(w, n_wall, d, period, floor_shift, top_shift, y_top):
     """Centre (x, y) [m] of wall disk w (0..W-1 bottom, W..2W-1 top), x in [0, period)."""
     if w < n_wall:
-        return (w + 0.5) * d, 0.0
+        return wrap((w + 0.5) * d + floor_shift, period), 0.0
     return wrap((w - n_wall + 0.5) * d + top_shift, period), y_top
 
 
 @inlined
-def partner_position(j, pos, n_free, n_wall, d, period, top_shift, y_top):
+def partner_position(j, pos, n_free, n_wall, d, period, floor_shift, top_shift, y_top):
     """Centre (x, y) [m] of disk `j` (free or wall), x in [0, period)."""
     if j < n_free:
         return pos[j, 0], pos[j, 1]
-    return wall_position(j - n_free, n_wall, d, period, top_shift, y_top)
+    return wall_position(j - n_free, n_wall, d, period, floor_shift, top_shift, y_top)

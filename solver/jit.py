@@ -7,7 +7,10 @@ on every array argument, which costs more than the arithmetic of a nine-disk sce
 """
 from numba import njit
 
-JIT_OPTIONS = {"cache": True, "fastmath": False, "nogil": True}
+# `_nrt=False` compiles without the reference-counting runtime: the kernels only index
+# arrays they are given (temporaries come from solver.workspace), and skipping the atomic
+# reference counts on every array argument halves the cost of a step of a small scene.
+JIT_OPTIONS = {"cache": True, "fastmath": False, "nogil": True, "_nrt": False}
 
 
 def kernel(fn):

@@ -5,8 +5,6 @@ loop stops early, with a status code and `info`, when the run leaves the model's
 """
 import math
 
-import numpy as np
-
 from .forces import (E_ACTIVE, E_DISSIPATED, E_FX, E_FY, E_MAX_OVERLAP, E_MAX_PAIR, E_MULTI,
                      E_OVERLAPS, N_EVAL)
 from .freeflight import image_safe_limit, time_to_contact
@@ -16,7 +14,7 @@ from .layout import (C_PROFILE_T, C_T, FAIL_FLEW_OFF, FAIL_JUMP_OVERLAP, FAIL_LE
                      FAIL_LIST_OVERFLOW, FAIL_NONFINITE, FAIL_OVERLAP, I_INDEX, I_TIME,
                      I_VALUE, INT_VERLET, K_JUMPS, K_OVERLAPS, K_REBUILDS, K_STEPS, OK, P_BIN_H,
                      P_D, P_DT, P_FREE_FLIGHT, P_G, P_INTEGRATOR, P_OVERLAP_MAX, P_PROFILE_DT,
-                     P_SKIN, P_U, P_W, P_Y_CEILING, P_G_DISKS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
+                     P_SKIN, P_U, P_VERLET_LIST, P_W, P_Y_CEILING, P_G_DISKS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
                      S_DISSIPATED, S_FX, S_FX_MULTI, S_FY, S_FY_MULTI, S_JUMPS, S_MAX_OVERLAP,
                      S_MULTI, S_PROFILE_T, S_STEPS, S_TIME, S_WORK_IN, S_YTOP, T_VY, T_Y)
 from .neighbours import list_is_stale, rebuild_list
@@ -83,32 +81,33 @@ def _accumulate_step(sums, ev, h, y_top, work):
         sums[S_MAX_OVERLAP] = ev[E_MAX_OVERLAP]
 
 
+@inlined
+def _jump_horizon(vel, top, params):
+    """Longest jump [s] in which no body moves more than skin / 2 (gravity included).
+
+    Both searches use it, so that they jump alike: within it a Verlet list just built holds
+    every pair that can touch, and no pair can reach another periodic image.
+    """
+    vmax = math.sqrt(params[P_U] ** 2 + top[T_VY] ** 2)
+    for i in range(vel.shape[0]):
+        v = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
+        if v > vmax:
+            vmax = v
+    budget = 0.5 * params[P_SKIN]
+    g = max(params[P_G], params[P_G_DISKS])
+    return 2.0 * budget / (vmax + math.sqrt(vmax * vmax + 2.0 * g * budget))
+
+
 @kernel
 def _try_jump(pos, vel, acc, top, pair_i, pair_j, n_pairs, params, remaining, sums):
     """Jump if the next contact is at least a step away (or beyond the boundary).
 
     Returns (jump length [s], 0 if none; the largest relative speed at the jump [m/s]).
     """
-    dt = params[P_DT]
-    skin = params[P_SKIN]
-    if skin > 0.0:
-        vmax = abs(params[P_U]) + abs(top[T_VY])
-        for i in range(vel.shape[0]):
-            v = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
-            if v > vmax:
-                vmax = v
-        # every body stays within skin / 2 of where the list was built (gravity included)
-        budget = 0.5 * skin
-        g = max(params[P_G], params[P_G_DISKS])
-        limit = 2.0 * budget / (vmax + math.sqrt(vmax * vmax + 2.0 * g * budget))
-        limit = min(limit, remaining)
-        t_jump, v_rel = time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params,
-                                        limit, False)
-    else:
-        limit = min(remaining, image_safe_limit(vel, top, params))
-        t_jump, v_rel = time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params,
-                                        limit, True)
-    if t_jump < dt and t_jump < remaining:
+    limit = min(remaining, _jump_horizon(vel, top, params), image_safe_limit(vel, top, params))
+    t_jump, v_rel = time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params, limit,
+                                    params[P_VERLET_LIST] == 0.0)
+    if t_jump < params[P_DT] and t_jump < remaining:
         return 0.0, 0.0
     y_integral, g_work = jump(pos, vel, acc, top, params, t_jump)
     sums[S_TIME] += t_jump
@@ -133,20 +132,29 @@ def _finish_event(pos, vel, top, clock, params, sums, profile, info, t, h, t_end
     return _check_bodies(pos, top, params, info, t_new)
 
 
+@inlined
+def _rebuild(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs_box, counters, ws):
+    """Rebuild the Verlet list; returns the new pair count, -1 on overflow."""
+    m = rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs_box[0], ws)
+    if m >= 0:
+        n_pairs_box[0] = m
+        counters[K_REBUILDS] += 1
+    return m
+
+
 @kernel
 def advance(pos, vel, acc, top, clock, counters, pair_i, pair_j, hist, n_pairs_box, ref_pos,
-            params, t_end, sums, profile, info, max_events):
+            params, t_end, sums, profile, info, max_events, ws):
     """Run from clock[C_T] to t_end [s], or for max_events steps and jumps; returns a status.
 
     All arrays are the run's state and are updated in place; `n_pairs_box` (1,) holds the live
     length of the pair list. On a failure the loop stops where it failed, `info` says where.
     """
-    n_free = pos.shape[0]
-    frc = np.zeros((n_free, 2))
-    touch = np.zeros(n_free + 2 * int(params[P_W]), dtype=np.int64)
-    ev = np.zeros(N_EVAL)
+    frc = ws.frc
+    touch = ws.touch
+    ev = ws.ev
     dt = params[P_DT]
-    skin = params[P_SKIN]
+    use_list = params[P_VERLET_LIST] > 0.0
     verlet = int(params[P_INTEGRATOR]) == INT_VERLET
     free_flight = params[P_FREE_FLIGHT] > 0.0
     overlap_max = params[P_OVERLAP_MAX]
@@ -159,13 +167,11 @@ def advance(pos, vel, acc, top, clock, counters, pair_i, pair_j, hist, n_pairs_b
         t = clock[C_T]
         remaining = t_end - t
         events += 1
-        if skin > 0.0 and list_is_stale(pos, ref_pos, top, params):
-            m = rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs)
-            if m < 0:
+        if use_list and list_is_stale(pos, ref_pos, top, params):
+            n_pairs = _rebuild(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs_box,
+                               counters, ws)
+            if n_pairs < 0:
                 return _fail(info, FAIL_LIST_OVERFLOW, pair_i.shape[0], -1, t)
-            n_pairs = m
-            n_pairs_box[0] = m
-            counters[K_REBUILDS] += 1
         if not verlet:
             snoflo1988_forces(pos, acc, top, pair_i, pair_j, n_pairs, hist, params, frc,
                               touch, ev)
@@ -174,6 +180,11 @@ def advance(pos, vel, acc, top, clock, counters, pair_i, pair_j, hist, n_pairs_b
                 return _fail(info, FAIL_JUMP_OVERLAP, ev[E_MAX_OVERLAP], ev[E_MAX_PAIR], t)
             jump_overlap_limit = math.inf
         if free_flight and counters[K_OVERLAPS] == 0:
+            if use_list:  # a jump may use the whole skin: start from a fresh list
+                n_pairs = _rebuild(pos, ref_pos, top, params, pair_i, pair_j, hist,
+                                   n_pairs_box, counters, ws)
+                if n_pairs < 0:
+                    return _fail(info, FAIL_LIST_OVERFLOW, pair_i.shape[0], -1, t)
             t_jump, v_rel = _try_jump(pos, vel, acc, top, pair_i, pair_j, n_pairs, params,
                                       remaining, sums)
             if t_jump > 0.0:
@@ -208,23 +219,19 @@ def advance(pos, vel, acc, top, clock, counters, pair_i, pair_j, hist, n_pairs_b
 
 
 @kernel
-def prime(pos, vel, acc, top, counters, pair_i, pair_j, hist, n_pairs_box, ref_pos, params):
+def prime(pos, vel, acc, top, counters, pair_i, pair_j, hist, n_pairs_box, ref_pos, params, ws):
     """Prepare a fresh state: build the Verlet list, and for Verlet the forces at t = 0.
 
     Returns a status code (list overflow is the only failure).
     """
-    n_free = pos.shape[0]
     n_pairs = n_pairs_box[0]
-    if params[P_SKIN] > 0.0:
-        n_pairs = rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs)
+    if params[P_VERLET_LIST] > 0.0:
+        n_pairs = _rebuild(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs_box,
+                           counters, ws)
         if n_pairs < 0:
             return FAIL_LIST_OVERFLOW
-        n_pairs_box[0] = n_pairs
-        counters[K_REBUILDS] += 1
     if int(params[P_INTEGRATOR]) == INT_VERLET:
-        frc = np.zeros((n_free, 2))
-        touch = np.zeros(n_free + 2 * int(params[P_W]), dtype=np.int64)
-        ev = np.zeros(N_EVAL)
-        snoflo1988_forces(pos, acc, top, pair_i, pair_j, n_pairs, hist, params, frc, touch, ev)
-        counters[K_OVERLAPS] = int(ev[E_OVERLAPS])
+        snoflo1988_forces(pos, acc, top, pair_i, pair_j, n_pairs, hist, params, ws.frc,
+                          ws.touch, ws.ev)
+        counters[K_OVERLAPS] = int(ws.ev[E_OVERLAPS])
     return OK

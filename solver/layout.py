@@ -22,8 +22,10 @@ P_OVERLAP_MAX = 14  # largest overlap treated as valid [m]
 P_Y_CEILING = 15   # top-block height above which the block has flown off [m]
 P_PROFILE_DT = 16  # simulated time between profile samples [s]
 P_BIN_H = 17       # profile bin height [m]
-P_SKIN = 18        # neighbour-list skin [m] (0 = static all-pairs list)
-N_PARAMS = 19
+P_SKIN = 18        # neighbour-list skin [m]; also bounds free-flight jumps
+P_VERLET_LIST = 19  # 1 = cell-built Verlet list, 0 = static all-pairs list
+P_X_FLOOR = 20     # x offset of the floor row [m] (0 in the thesis scene)
+N_PARAMS = 21
 
 LAW_WALTON_BRAUN = 0
 LAW_SNOFLO1988 = 1

@@ -11,7 +11,7 @@ import numpy as np
 from .contact import reset_history
 from .geometry import min_image, partner_position, wrap
 from .jit import inlined, kernel
-from .layout import N_HIST, P_D, P_L, P_SKIN, P_W, T_DRIFT, T_X, T_Y, T_Y_REF
+from .layout import N_HIST, P_D, P_L, P_SKIN, P_W, P_X_FLOOR, T_DRIFT, T_X, T_Y, T_Y_REF
 
 
 def all_pairs(n_free, n_wall):
@@ -60,7 +60,7 @@ def _insertion_sort(buf, n):
 
 
 @kernel
-def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, cell_h, buf):
+def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, buf):
     """Partners of disk i within d + skin, ascending, into `buf`; returns their count."""
     n_free = pos.shape[0]
     n_wall = int(params[P_W])
@@ -97,12 +97,13 @@ def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, ce
         y_row = 0.0 if row == 0 else top[T_Y]
         if abs(y_row - yi) >= reach:
             continue
-        shift = 0.0 if row == 0 else top[T_X]
+        shift = params[P_X_FLOOR] if row == 0 else top[T_X]
         w0 = int(math.floor((xi - shift) / d - 0.5))
         for k in range(-1, 3):
             w = (w0 + k) % n_wall
             j = n_free + row * n_wall + w
-            xj, yj = partner_position(j, pos, n_free, n_wall, d, period, top[T_X], top[T_Y])
+            xj, yj = partner_position(j, pos, n_free, n_wall, d, period, params[P_X_FLOOR],
+                                      top[T_X], top[T_Y])
             dx = min_image(xj - xi, period)
             dy = yj - yi
             if dx * dx + dy * dy < reach2:
@@ -120,63 +121,59 @@ def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, ce
 
 
 @kernel
-def rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs):
+def rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs, ws):
     """Rebuild the Verlet list in place, carrying over the history of pairs still listed.
 
-    Returns the new pair count, or -1 if the arrays' capacity is too small (state untouched).
+    `ws` is the run's Workspace. Returns the new pair count, or -1 if the list's capacity is
+    too small (the state is then untouched).
     """
     n_free = pos.shape[0]
-    d = params[P_D]
-    reach = d + params[P_SKIN]
+    reach = params[P_D] + params[P_SKIN]
     period = params[P_L]
     nx = max(1, int(period / reach))
-    y_hi = max(top[T_Y], 0.0) + reach
-    cell_h = reach
-    ny = max(1, int(y_hi / cell_h) + 1)
+    ny = min(max(1, int((max(top[T_Y], 0.0) + reach) / reach) + 1), ws.cell_fill.shape[0] // nx)
+    n_cells = nx * ny
     cell_w = period / nx
-    counts = np.zeros(nx * ny + 1, dtype=np.int64)
-    cell_of = np.empty(n_free, dtype=np.int64)
+    start = ws.cell_start
+    for c in range(n_cells + 1):
+        start[c] = 0
     for i in range(n_free):
         gx = min(int(pos[i, 0] / cell_w), nx - 1)
-        gy = min(max(int(pos[i, 1] / cell_h), 0), ny - 1)
-        cell_of[i] = gy * nx + gx
-        counts[cell_of[i] + 1] += 1
-    for c in range(nx * ny):
-        counts[c + 1] += counts[c]
-    cell_start = counts.copy()
-    fill = counts[:-1].copy()
-    cell_disks = np.empty(n_free, dtype=np.int64)
+        gy = min(max(int(pos[i, 1] / reach), 0), ny - 1)
+        ws.cell_of[i] = gy * nx + gx
+        start[ws.cell_of[i] + 1] += 1
+    for c in range(n_cells):
+        start[c + 1] += start[c]
+        ws.cell_fill[c] = start[c]
     for i in range(n_free):
-        cell_disks[fill[cell_of[i]]] = i
-        fill[cell_of[i]] += 1
+        c = ws.cell_of[i]
+        ws.cell_disks[ws.cell_fill[c]] = i
+        ws.cell_fill[c] += 1
     capacity = pair_i.shape[0]
-    new_i = np.empty(capacity, dtype=np.int64)
-    new_j = np.empty(capacity, dtype=np.int64)
-    new_hist = np.empty((capacity, N_HIST))
-    buf = np.empty(64, dtype=np.int64)
     m = 0
     old = 0
     for i in range(n_free):
-        n = _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, cell_h, buf)
+        n = _candidates(i, pos, top, params, ws.cell_of, start, ws.cell_disks, nx, ny,
+                        ws.candidates)
         if n < 0 or m + n > capacity:
             return -1
         for a in range(n):
-            j = buf[a]
-            new_i[m] = i
-            new_j[m] = j
+            j = ws.candidates[a]
+            ws.list_i[m] = i
+            ws.list_j[m] = j
             while old < n_pairs and (pair_i[old] < i or (pair_i[old] == i and pair_j[old] < j)):
                 old += 1
             if old < n_pairs and pair_i[old] == i and pair_j[old] == j:
                 for c in range(N_HIST):
-                    new_hist[m, c] = hist[old, c]
+                    ws.list_hist[m, c] = hist[old, c]
             else:
-                reset_history(new_hist, m)
+                reset_history(ws.list_hist, m)
             m += 1
     for p in range(m):
-        pair_i[p] = new_i[p]
-        pair_j[p] = new_j[p]
+        pair_i[p] = ws.list_i[p]
+        pair_j[p] = ws.list_j[p]
         for c in range(N_HIST):
-            hist[p, c] = new_hist[p, c]
+            hist[p, c] = ws.list_hist[p, c]
     for i in range(n_free):
         ref_pos[i, 0] = pos[i, 0]
         ref_pos[i, 1] = pos[i, 1]

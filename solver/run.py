@@ -17,6 +17,7 @@ from .layout import (C_T, FAIL_LIST_OVERFLOW, K_JUMPS, K_STEPS, N_INFO, OK,
                      S_PROFILE_T)
 from .measure import elastic_energy, interval_measurements, interval_profiles, kinetic_energy
 from .state import SolverState, initial_state, make_params
+from .workspace import make_workspace
 
 #: steps and jumps per kernel call: progress is reported between calls
 EVENTS_PER_CALL = 500_000
@@ -39,17 +40,24 @@ class Simulation:
         self.config = config
         self.params = make_params(config)
         self.interval_start_energy: tuple[float, float] | None = None
-        if state is None:
-            state = initial_state(config)
-            state = self._prime(state)
-        self.state = state
+        fresh = state is None
+        self.state = initial_state(config) if fresh else state
+        self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
+        if fresh:
+            self._prime()
 
-    def _prime(self, state: SolverState) -> SolverState:
-        s = state
-        while prime(s.pos, s.vel, s.acc, s.top, s.counters, s.pair_i, s.pair_j, s.pair_hist,
-                    s.n_pairs, s.ref_pos, self.params) == FAIL_LIST_OVERFLOW:
-            s = _grown(s)
-        return s
+    def _grow_list(self) -> None:
+        self.state = _grown(self.state)
+        self.workspace = make_workspace(self.config.n_free, self.params, len(self.state.pair_i))
+
+    def _prime(self) -> None:
+        while True:
+            s = self.state
+            code = prime(s.pos, s.vel, s.acc, s.top, s.counters, s.pair_i, s.pair_j,
+                         s.pair_hist, s.n_pairs, s.ref_pos, self.params, self.workspace)
+            if code != FAIL_LIST_OVERFLOW:
+                return
+            self._grow_list()
 
     @property
     def time(self) -> float:
@@ -82,9 +90,9 @@ class Simulation:
             s = self.state
             code = advance(s.pos, s.vel, s.acc, s.top, s.clock, s.counters, s.pair_i, s.pair_j,
                            s.pair_hist, s.n_pairs, s.ref_pos, self.params, t_end, s.sums,
-                           s.profile, info, EVENTS_PER_CALL)
+                           s.profile, info, EVENTS_PER_CALL, self.workspace)
             if code == FAIL_LIST_OVERFLOW:
-                self.state = _grown(s)
+                self._grow_list()
                 continue
             if code != OK:
                 raise describe(code, info, self.config)

@@ -14,7 +14,8 @@ from .layout import (C_PROFILE_T, C_T, INT_SNOFLO1988, INT_VERLET, LAW_SNOFLO198
                      LAW_WALTON_BRAUN, N_CLOCK, N_COUNTERS, N_PARAMS, N_PROFILE, N_SUMS,
                      N_TOP, P_BIN_H, P_D, P_DT, P_FREE_FLIGHT, P_G, P_G_DISKS, P_INTEGRATOR,
                      P_K1, P_K2, P_L, P_LAW, P_MASS, P_MTOP, P_OVERLAP_MAX, P_PROFILE_DT,
-                     P_SKIN, P_U, P_W, P_Y_CEILING, T_AY, T_Y, T_Y_REF)
+                     P_SKIN, P_U, P_VERLET_LIST, P_W, P_X_FLOOR, P_Y_CEILING, T_AY, T_Y,
+                     T_Y_REF)
 from .neighbours import all_pairs, empty_history
 
 #: pair-list capacity per free disk for a Verlet list, before it has to grow
@@ -66,7 +67,9 @@ def make_params(config: RunConfig) -> np.ndarray:
     prm[P_Y_CEILING] = ceiling_d(config) * d
     prm[P_PROFILE_DT] = config.run.profile_every
     prm[P_BIN_H] = config.run.profile_bin * d
-    prm[P_SKIN] = config.numerics.skin * d if config.search == "cell_list" else 0.0
+    prm[P_SKIN] = config.numerics.skin * d
+    prm[P_VERLET_LIST] = 1.0 if config.search == "cell_list" else 0.0
+    prm[P_X_FLOOR] = 0.0
     return prm
 
 
