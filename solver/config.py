@@ -236,11 +236,9 @@ def canonical_json(config: RunConfig) -> str:
 def load_config(path: str | Path) -> RunConfig:
     """Read a RunConfig from a .toml or .json file."""
     path = Path(path)
-    text = path.read_text()
-    if path.suffix.lower() == ".toml":
-        data = tomllib.loads(text)
-    elif path.suffix.lower() == ".json":
-        data = json.loads(text)
-    else:
+    suffix = path.suffix.lower()
+    if suffix not in (".toml", ".json"):
         raise ValueError(f"{path}: config files end in .toml or .json")
+    text = path.read_text()
+    data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
     return RunConfig.model_validate(data)

@@ -28,7 +28,7 @@ class SolverFailure(RuntimeError):
 def _dt_hint(config: RunConfig) -> str:
     ratio = config.dt_over_tc
     if ratio > 0.1:
-        return f"dt/t_c = {ratio:.3g} is too large (about {1 / ratio:.0f} steps per contact)"
+        return f"dt/t_c = {ratio:.3g} is too large ({1 / ratio:.2g} steps per contact)"
     return (f"dt/t_c = {ratio:.3g} resolves contacts, so the load is too high for the "
             f"stiffness (overburden {config.drive.overburden:g} Pa, K1 = {config.particles.k_load:g} N/m)")
 
@@ -39,10 +39,12 @@ def describe(code: int, info, config: RunConfig) -> SolverFailure:
     value, index, t = float(info[I_VALUE]), int(info[I_INDEX]), float(info[I_TIME])
     at = f"at t = {t:.6g} s"
     if code == FAIL_OVERLAP:
-        msg = (f"overlap {value / d:.3g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
+        msg = (f"overlap {value / d:.4g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
                f"{_dt_hint(config)}")
     elif code == FAIL_NONFINITE:
-        msg = f"non-finite state (disk {index}, value {value}) {at}: {_dt_hint(config)}"
+        who = "the top block" if index < 0 else f"disk {index}"
+        msg = (f"non-finite position or speed of {who} {at} (dt/t_c = {config.dt_over_tc:.3g}): "
+               f"the state fed to the solver was not finite, or it blew up")
     elif code == FAIL_LEFT_CELL:
         where = "below the floor" if value < 0 else "above the top row"
         msg = (f"disk {index} left the cell {where} (y = {value / d:.3g} d) {at}: disks passed "

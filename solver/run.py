@@ -36,21 +36,27 @@ def _grown(state: SolverState) -> SolverState:
 class Simulation:
     """One run of a RunConfig, resumable from any state record it produced."""
 
-    def __init__(self, config: RunConfig, state: SolverState | None = None):
+    def __init__(self, config: RunConfig, state: SolverState | None = None,
+                 params: np.ndarray | None = None):
+        """Start at t = 0, or continue from `state` (a record this run produced).
+
+        `params` overrides the parameter vector derived from the config (tests use it to
+        move the floor row); a fresh start is primed (list built, Verlet forces at t = 0).
+        """
         self.config = config
-        self.params = make_params(config)
-        self.interval_start_energy: tuple[float, float] | None = None
+        self.params = make_params(config) if params is None else params
         fresh = state is None
         self.state = initial_state(config) if fresh else state
         self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
         if fresh:
-            self._prime()
+            self.prime()
 
     def _grow_list(self) -> None:
         self.state = _grown(self.state)
         self.workspace = make_workspace(self.config.n_free, self.params, len(self.state.pair_i))
 
-    def _prime(self) -> None:
+    def prime(self) -> None:
+        """Build the pair list and the start-of-run forces of a state at t = 0."""
         while True:
             s = self.state
             code = prime(s.pos, s.vel, s.acc, s.top, s.counters, s.pair_i, s.pair_j,

@@ -1,0 +1,68 @@
+"""The command line, run as a user runs it."""
+import json
+import subprocess
+import sys
+
+import h5py
+import pytest
+
+from service.cli import main
+from solver.measure import MEASUREMENTS
+
+
+def snoflo(*args):
+    return subprocess.run([sys.executable, "-m", "service.cli", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+@pytest.fixture
+def short_config(tmp_path):
+    path = tmp_path / "short.toml"
+    path.write_text("[drive]\noverburden = 15000\n[run]\nduration = 0.01\ninterval = 0.005\n")
+    return path
+
+
+def test_run_writes_results_and_summary_formats(short_config, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", str(short_config), "--out", str(out), "--quiet"]) == 0
+    assert "stress_ratio" in capsys.readouterr().out
+    with h5py.File(out / "results.h5") as f:
+        assert f.attrs["status"] == "completed"
+        assert len(f["intervals/stress_ratio"]) == 2
+        assert f["profiles/solid_fraction"].shape[0] == 2
+    assert main(["summary", str(out), "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) >= {"config", "intervals", "mean", "uncertainty"}
+    assert doc["config"]["drive"]["overburden"] == 15000
+    assert set(doc["intervals"][0]) == {"t_start", "t_end", *MEASUREMENTS}
+    assert doc["mean"]["stress_ratio"] == pytest.approx(
+        sum(r["stress_ratio"] for r in doc["intervals"]) / 2)
+    assert main(["summary", str(out), "--format", "csv"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith("row,t_start,t_end,stress_ratio") and len(lines) == 5
+
+
+def test_bad_config_exits_2_naming_the_field(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"particles": {"mass": -1}}')
+    result = snoflo("run", str(bad), "--out", str(tmp_path / "x"))
+    assert result.returncode == 2
+    assert "particles.mass" in result.stderr and "greater than 0" in result.stderr
+
+
+def test_failed_run_exits_3(tmp_path):
+    cfg = tmp_path / "fly.toml"
+    cfg.write_text("[drive]\noverburden = 0.01\n[run]\nduration = 0.05\ninterval = 0.05\n")
+    result = snoflo("run", str(cfg), "--out", str(tmp_path / "r"), "--quiet")
+    assert result.returncode == 3 and "top block flew off" in result.stderr
+    assert "status: failed" in snoflo("summary", str(tmp_path / "r")).stdout
+
+
+def test_collide_and_calibrate_json(capsys):
+    assert main(["collide", "--restitution", "0.7", "--speed", "2", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert set(r) >= {"restitution", "contact_time", "max_overlap", "analytic_restitution",
+                      "analytic_contact_time"}
+    assert abs(r["restitution"] - 0.7) < 1e-3
+    assert main(["calibrate", "--restitution", "0.7", "--integrator", "snoflo1988", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["k_ratio"] == pytest.approx(0.45, abs=0.003)

@@ -1,0 +1,49 @@
+"""The isolated head-on collision against the analytic law (SPEC section 2)."""
+import math
+
+import numpy as np
+import pytest
+
+from solver.collision import calibrate, collide
+
+K1, M, DT = 45000.0, 5e-7, 1e-7
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_verlet_restitution_and_contact_time_are_analytic(wall):
+    r = collide(K1, K1 / 0.49, M, DT, 1.0, "verlet", "walton_braun", wall)
+    assert abs(r["restitution"] - math.sqrt(0.49)) < 1e-3
+    mu = M if wall else M / 2
+    t_c = 0.5 * math.pi * (math.sqrt(mu / K1) + math.sqrt(mu / (K1 / 0.49)))
+    assert r["contact_time"] == pytest.approx(t_c, rel=0.01)
+    assert r["analytic_contact_time"] == pytest.approx(t_c, rel=1e-12)
+    assert r["max_overlap"] == pytest.approx(1.0 * math.sqrt(mu / K1), rel=0.01)
+
+
+def test_thesis_integrator_with_its_calibration_gives_its_restitution():
+    r = collide(K1, K1 / 0.45, M, DT, 1.0, "snoflo1988", "snoflo1988")
+    assert r["restitution"] == pytest.approx(0.699, abs=0.003)
+    assert r["analytic_restitution"] == pytest.approx(math.sqrt(0.45))
+
+
+@pytest.mark.parametrize("integrator", ["verlet", "snoflo1988"])
+def test_restitution_does_not_depend_on_impact_speed(integrator):
+    values = [collide(K1, K1 / 0.49, M, DT, v, integrator)["restitution"]
+              for v in (0.01, 0.1, 1.0, 10.0)]
+    assert max(values) - min(values) < 1e-9
+
+
+def test_1988_error_is_first_order_and_far_above_verlet():
+    exact = math.sqrt(0.49)
+    err = {integ: [abs(collide(K1, K1 / 0.49, M, dt, 1.0, integ)["restitution"] - exact)
+                   for dt in (4e-7, 2e-7, 1e-7)] for integ in ("verlet", "snoflo1988")}
+    ratios = np.array(err["snoflo1988"][:-1]) / np.array(err["snoflo1988"][1:])
+    np.testing.assert_allclose(ratios, 2.0, rtol=0.15)
+    assert max(err["verlet"]) < 0.1 * min(err["snoflo1988"])
+
+
+def test_calibration_recovers_the_thesis_ratio():
+    result = calibrate(0.7, K1, M, DT, "snoflo1988")
+    assert result["k_ratio"] == pytest.approx(0.45, abs=0.003)
+    assert result["restitution"] == pytest.approx(0.7, abs=1e-9)
+    assert calibrate(0.7, K1, M, DT, "verlet")["k_ratio"] == pytest.approx(0.49, abs=0.001)

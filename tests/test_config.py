@@ -1,0 +1,58 @@
+"""Config validation: defaults are the thesis, bad input names its field and bound."""
+import json
+
+import pytest
+from pydantic import ValidationError
+
+from solver import RunConfig, load_config
+
+
+def test_defaults_are_the_thesis_scene():
+    c = RunConfig()
+    assert (c.scene.width, c.scene.rows, c.scene.cols) == (4, 3, 3)
+    assert c.shear_speed == 5.0 and c.particles.k2 == pytest.approx(45000 / 0.49)
+    assert c.top_mass == pytest.approx(2000 * 4 * 1e-6 / 9.81)
+    assert c.expected_steps == pytest.approx(1e7)
+    assert c.n_intervals == 2
+
+
+def test_alternative_spellings_give_the_same_run():
+    a = RunConfig.model_validate({"drive": {"shear_speed_d_per_s": 5000}})
+    b = RunConfig.model_validate({"particles": {"k_unload": 45000 / 0.49}})
+    assert a.shear_speed == 5.0
+    assert b.particles.k2 == RunConfig().particles.k2
+
+
+@pytest.mark.parametrize("data, field, bound", [
+    ({"particles": {"diameter": -1}}, "particles.diameter", "greater than 0"),
+    ({"scene": {"cols": 5}}, "scene.cols = 5 is wider than the cell", "scene.width = 4"),
+    ({"scene": {"width": 2}}, "scene.width", "greater than or equal to 3"),
+    ({"run": {"duration": 1.0, "interval": 0.3}}, "run.duration", "whole number"),
+    ({"particles": {"k_unload": 1000}}, "particles.k_unload", "must be >= particles.k_load"),
+    ({"particles": {"restitution": 0.5, "k_unload": 2e5}}, "particles.restitution", "not both"),
+    ({"scene": {"rows": 10000, "cols": 1000, "width": 1000}}, "free disks", "exceeds"),
+    ({"numerics": {"dt": 1e-3}, "run": {"duration": 1e4, "interval": 1e4}}, "numerics.dt", "stability limit"),
+    ({"numerics": {"dt": 1e-12}, "run": {"duration": 100, "interval": 100}}, "steps", "exceeds"),
+    ({"drive": {"pressure": 3}}, "drive.pressure", "Extra inputs are not permitted"),
+])
+def test_invalid_input_names_field_and_bound(data, field, bound):
+    with pytest.raises(ValidationError) as err:
+        RunConfig.model_validate(data)
+    text = str(err.value)
+    assert field.split(".")[-1] in text and bound in text
+
+
+def test_toml_and_json_load_alike(tmp_path):
+    (tmp_path / "a.toml").write_text("[drive]\noverburden = 15000\n[run]\nseed = 3\n")
+    (tmp_path / "a.json").write_text(json.dumps({"drive": {"overburden": 15000}, "run": {"seed": 3}}))
+    a, b = load_config(tmp_path / "a.toml"), load_config(tmp_path / "a.json")
+    assert a == b and a.content_hash() == b.content_hash()
+    assert a.content_hash() != RunConfig().content_hash()
+    with pytest.raises(ValueError, match="end in .toml or .json"):
+        load_config(tmp_path / "a.yaml")
+
+
+def test_derived_values_are_exposed():
+    d = RunConfig().derived()
+    assert d["dt_over_tc"] == pytest.approx(1e-7 / d["contact_time"])
+    assert d["contact_time_wall"] > d["contact_time"]

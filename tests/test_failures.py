@@ -1,0 +1,74 @@
+"""Every failure mode of SPEC section 6 that soft disks can hit is detected and named."""
+import h5py
+import numpy as np
+import pytest
+
+from conftest import thesis
+from solver import Simulation, SolverFailure, run_config
+from storage.runner import run_to_directory
+
+SHORT = {"duration": 0.05, "interval": 0.025}
+
+
+def failure_of(config) -> SolverFailure:
+    with pytest.raises(SolverFailure) as caught:
+        run_config(config)
+    return caught.value
+
+
+def test_too_large_step_is_reported_with_its_ratio():
+    config = thesis(numerics={"dt": 4e-6, "check_stability": False}, run=SHORT)
+    failure = failure_of(config)
+    assert failure.cause == "overlap"
+    assert f"dt/t_c = {config.dt_over_tc:.3g} is too large" in str(failure)
+    assert "exceeds 0.10 d" in str(failure)
+
+
+def test_step_beyond_the_stability_limit_is_rejected_up_front():
+    with pytest.raises(ValueError, match=r"numerics.dt = 5e-06 s is dt/t_c = 0.794, above the verlet stability limit 0.524"):
+        thesis(numerics={"dt": 5e-6})
+
+
+def test_overburden_beyond_soft_disk_validity_blames_the_load():
+    failure = failure_of(thesis(drive={"overburden": 2e8}, run=SHORT))
+    assert failure.cause == "overlap"
+    assert "load is too high for the stiffness (overburden 2e+08 Pa" in str(failure)
+
+
+def test_weightless_top_block_flies_off():
+    failure = failure_of(thesis(drive={"overburden": 0.01}, run=SHORT))
+    assert failure.cause == "flew_off"
+    assert "above the ceiling 16 d" in str(failure)
+
+
+def test_disk_crossing_the_floor_is_caught():
+    sim = Simulation(thesis(run=SHORT))
+    sim.state.vel[0, 1] = -1e5  # a centimetre per step
+    with pytest.raises(SolverFailure, match="disk 0 left the cell below the floor") as caught:
+        sim.advance_to(1e-5)
+    assert caught.value.cause == "left_cell"
+
+
+def test_non_finite_state_is_caught():
+    sim = Simulation(thesis(run=SHORT))
+    sim.state.vel[3, 0] = np.nan
+    with pytest.raises(SolverFailure, match="non-finite position or speed of disk 3"):
+        sim.advance_to(1e-5)
+
+
+def test_failed_run_keeps_completed_intervals_marked_failed(tmp_path):
+    config = thesis(drive={"overburden": 0.01}, run={"duration": 0.02, "interval": 0.005})
+    with pytest.raises(SolverFailure):
+        run_to_directory(config, tmp_path)
+    with h5py.File(tmp_path / "results.h5") as f:
+        assert f.attrs["status"] == "failed"
+        assert "flew off" in f.attrs["error"]
+        n = len(f["intervals/stress_ratio"])
+        assert 0 < n < 4 and np.all(f["intervals/t_end"][()] <= 0.02)
+
+
+def test_jumps_land_no_deeper_than_a_step():
+    config = thesis(drive={"overburden": 2000}, run={"duration": 0.02, "interval": 0.02})
+    row = run_config(config)[0]["measurements"]  # the kernel fails if a jump lands deep
+    assert row["jumps"] > 100
+    assert row["max_overlap_d"] < 0.05

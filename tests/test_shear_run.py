@@ -1,0 +1,70 @@
+"""Sheared thesis-scene runs: energy balance, determinism, symmetry, search equivalence."""
+import numpy as np
+import pytest
+
+from conftest import thesis
+from solver import Simulation, run_config
+from solver import run as run_module
+from solver.layout import P_X_FLOOR, T_X
+
+
+def measurements(results):
+    return [r["measurements"] for r in results]
+
+
+def test_energy_balance_closes(short_thesis):
+    for row in measurements(run_config(short_thesis)):
+        assert row["energy_input"] > 0
+        assert row["energy_dissipated"] > 0.9 * row["energy_input"]
+        assert abs(row["energy_residual"]) <= 1e-3
+
+
+def test_same_config_same_bits(short_thesis):
+    a, b = Simulation(short_thesis), Simulation(short_thesis)
+    for sim in (a, b):
+        sim.advance_to(0.01)
+    for x, y in zip(a.state, b.state):
+        assert np.array_equal(x, y)
+
+
+def test_kernel_call_size_does_not_change_the_run(short_thesis, monkeypatch):
+    ref = Simulation(short_thesis)
+    ref.advance_to(0.005)
+    monkeypatch.setattr(run_module, "EVENTS_PER_CALL", 997)
+    chunked = Simulation(short_thesis)
+    chunked.advance_to(0.005)
+    for x, y in zip(ref.state, chunked.state):
+        assert np.array_equal(x, y)
+
+
+@pytest.mark.parametrize("scene", [{}, {"width": 10, "rows": 4, "cols": 10}])
+def test_all_pairs_and_cell_list_give_the_same_trajectory(scene):
+    runs = {}
+    for search in ("all_pairs", "cell_list"):
+        config = thesis(scene=scene, drive={"overburden": 15000},
+                        numerics={"neighbour_search": search}, run={"duration": 0.01, "interval": 0.01})
+        sim = Simulation(config)
+        runs[search] = (sim.run_interval(0.01)["measurements"], sim.state)
+    (m_a, s_a), (m_c, s_c) = runs["all_pairs"], runs["cell_list"]
+    assert s_c.counters[3] > 10  # the list was rebuilt along the way
+    assert np.array_equal(s_a.pos, s_c.pos) and np.array_equal(s_a.vel, s_c.vel)
+    assert m_a == m_c
+
+
+def test_shifting_every_x_leaves_measurements_unchanged():
+    config = thesis(drive={"overburden": 40000}, run={"duration": 4e-3, "interval": 2e-3})
+    warm = Simulation(config)
+    warm.advance_to(2e-3)
+    shift = 0.37123 * config.particles.diameter
+    period = config.scene.width * config.particles.diameter
+    state = warm.state.copy()
+    for xy in (state.pos, state.ref_pos):
+        xy[:, 0] = np.mod(xy[:, 0] + shift, period)
+    state.top[T_X] = np.mod(state.top[T_X] + shift, period)
+    params = warm.params.copy()
+    params[P_X_FLOOR] = shift
+    moved = Simulation(config, state=state, params=params).run_interval(2.2e-3)["measurements"]
+    base = warm.run_interval(2.2e-3)["measurements"]
+    assert base["steps"] > 1000 and base["contact_time_fraction"] > 0.5
+    for name, value in base.items():
+        assert moved[name] == pytest.approx(value, rel=1e-6, abs=1e-12), name
