@@ -27,6 +27,7 @@ def _collide(law, integrator, k1, k2, mass, wall, d, dt, speed):
     a1 = 0.0
     a2 = 0.0
     dmax, d0, s1, s2, f = 0.0, 0.0, math.inf, math.inf, 0.0
+    plastic = 1.0 - k1 / k2
     t = 0.0
     f_prev = 0.0
     max_overlap = 0.0
@@ -40,7 +41,7 @@ def _collide(law, integrator, k1, k2, mass, wall, d, dt, speed):
             x2 += v2 * dt + 0.5 * a2 * dt * dt
             s = x2 - x1
             s_eval = s
-            force, _, _, dmax, d0, s1, s2, f = pair_force(s, dmax, d0, s1, s2, f, law, d, k1, k2)
+            force, _, _, dmax, d0, s1, s2, f = pair_force(s, dmax, d0, s1, s2, f, law, d, k1, k2, plastic)
             b1 = -force / m1
             b2 = force * inv_m2
             v1 += 0.5 * (a1 + b1) * dt
@@ -49,7 +50,7 @@ def _collide(law, integrator, k1, k2, mass, wall, d, dt, speed):
         else:
             s = x2 - x1
             s_eval = s
-            force, _, _, dmax, d0, s1, s2, f = pair_force(s, dmax, d0, s1, s2, f, law, d, k1, k2)
+            force, _, _, dmax, d0, s1, s2, f = pair_force(s, dmax, d0, s1, s2, f, law, d, k1, k2, plastic)
             a1 = -force / m1
             a2 = force * inv_m2
             x1 += v1 * dt + 0.5 * a1 * dt * dt

@@ -28,21 +28,22 @@ def reset_history(hist, p):
 
 
 @inlined
-def walton_braun(s, dmax, d0, d, k1, k2):
+def walton_braun(s, dmax, d0, d, k1, k2, plastic):
     """Walton-Braun force at separation s < d [m] with history (dmax, d0) [m].
 
     Returns (force [N], new dmax, new d0, energy dissipated [J]); the dissipation is the
     law's own: loading past dmax on K1 loses K1 (1 - K1/K2) (delta^2 - dmax^2) / 2.
+    `plastic` is 1 - K1/K2.
     """
     delta = d - s
     if delta >= dmax:
-        lost = 0.5 * k1 * (1.0 - k1 / k2) * (delta * delta - dmax * dmax)
-        return k1 * delta, delta, delta * (1.0 - k1 / k2), lost
+        lost = 0.5 * k1 * plastic * (delta * delta - dmax * dmax)
+        return k1 * delta, delta, delta * plastic, lost
     return k2 * (delta - d0), dmax, d0, 0.0
 
 
 @inlined
-def snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2):
+def snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2, plastic):
     """The thesis program's rule at separation s < d [m].
 
     Returns (raw force K (delta - d0) [N], may be negative; new dmax; new d0; energy
@@ -62,7 +63,7 @@ def snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2):
             raw = k2 * delta
     else:  # separating; the offset is set at the step after the closest approach
         if s1 < s2:
-            d0 = (1.0 - k1 / k2) * (d - s1)
+            d0 = plastic * (d - s1)
         raw = k2 * (delta - d0)
     force = raw if raw > 0.0 else 0.0
     delta_prev = d - s1 if s1 < d else 0.0
@@ -72,11 +73,11 @@ def snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2):
 
 
 @inlined
-def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2):
+def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic):
     """Force of a pair at centre distance s [m], given its history; advances the history.
 
-    Returns (force [N] >= 0, counted as an active contact, dissipated [J],
-    new dmax, new d0, new s1, new s2, new f). Called once per force evaluation for every
+    `plastic` = 1 - K1/K2. Returns (force [N] >= 0, counted as an active contact,
+    dissipated [J], new dmax, new d0, new s1, new s2, new f). Called once per force evaluation for every
     pair within d or within d at the previous evaluation, and only then.
     """
     if s >= d:
@@ -86,10 +87,10 @@ def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2):
             lost = f_prev * f_prev / (2.0 * k2) - 0.5 * f_prev * (d - s1)
         return 0.0, False, lost, 0.0, 0.0, s, s1, 0.0
     if law == LAW_WALTON_BRAUN:
-        raw, dmax, d0, lost = walton_braun(s, dmax, d0, d, k1, k2)
+        raw, dmax, d0, lost = walton_braun(s, dmax, d0, d, k1, k2, plastic)
         active = raw > 0.0
     else:
-        raw, dmax, d0, lost = snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2)
+        raw, dmax, d0, lost = snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2, plastic)
         active = raw >= 0.0
     force = raw if raw > 0.0 else 0.0
     return force, active, lost, dmax, d0, s, s1, force

@@ -36,6 +36,7 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
     period = params[P_L]
     k1 = params[P_K1]
     k2 = params[P_K2]
+    plastic = 1.0 - k1 / k2
     law = int(params[P_LAW])
     top_shift = top[T_X]
     floor_shift = params[P_X_FLOOR]
@@ -73,7 +74,8 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
             continue
         s = math.sqrt(r2)
         force, active, lost, dmax, d0, s1, s2, f = pair_force(
-            s, hist[p, H_DMAX], hist[p, H_D0], s1, hist[p, H_S2], hist[p, H_F], law, d, k1, k2)
+            s, hist[p, H_DMAX], hist[p, H_D0], s1, hist[p, H_S2], hist[p, H_F], law, d, k1, k2,
+            plastic)
         hist[p, H_DMAX] = dmax
         hist[p, H_D0] = d0
         hist[p, H_S1] = s1
@@ -86,8 +88,9 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
                 max_overlap = d - s
                 max_pair = p
         if force > 0.0:
-            fx = force * dx / s
-            fy = force * dy / s
+            scale = force / s
+            fx = scale * dx
+            fy = scale * dy
             frc[i, 0] -= fx
             frc[i, 1] -= fy
             if j < n_free:

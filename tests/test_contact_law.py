@@ -12,7 +12,7 @@ def drive(law, overlaps):
     hist = (0.0, 0.0, np.inf, np.inf, 0.0)
     out = []
     for delta in overlaps:
-        force, _, _, *hist = pair_force(D - delta, *hist, law, D, K1, K2)
+        force, _, _, *hist = pair_force(D - delta, *hist, law, D, K1, K2, 1 - K1 / K2)
         out.append(force)
     return np.array(out)
 

@@ -1,0 +1,1 @@
+"""Benchmarks: JSON figures and PNG charts in bench/results/ (never timed unit tests)."""
