@@ -9,25 +9,44 @@ from pathlib import Path
 from pydantic import ValidationError
 
 
-def _cmd_run(args) -> int:
-    from solver.config import load_config
+def _run_with_progress(job, total_time: float, quiet: bool, run_dir: Path) -> int:
+    """Run `job(progress)`, print the summary; exit 3 on a solver failure."""
     from solver.failures import SolverFailure
-    from storage.runner import run_to_directory
     from .progress import ProgressBar
 
-    config = load_config(args.config)
-    bar = ProgressBar(config.run.duration) if not args.quiet else None
+    bar = None if quiet else ProgressBar(total_time)
     try:
-        run_to_directory(config, Path(args.out), bar)
+        job(bar)
     except SolverFailure as failure:
+        print(f"\nsnoflo: run failed: {failure}", file=sys.stderr)
+        return 3
+    finally:
         if bar:
             bar.close()
-        print(f"snoflo: run failed: {failure}", file=sys.stderr)
-        return 3
-    if bar:
-        bar.close()
-    print(_render_summary(Path(args.out), "table"))
+    print(_render_summary(run_dir, "table"))
     return 0
+
+
+def _cmd_run(args) -> int:
+    from solver.config import load_config
+    from storage.runner import run_to_directory
+
+    config = load_config(args.config)
+    if args.duration is not None:
+        config = config.with_duration(args.duration)
+    out = Path(args.out)
+    return _run_with_progress(lambda bar: run_to_directory(config, out, bar, resume=args.resume),
+                              config.run.duration, args.quiet, out)
+
+
+def _cmd_resume(args) -> int:
+    from storage.rundir import read_config
+    from storage.runner import resume_directory
+
+    run_dir = Path(args.dir)
+    total = args.duration or read_config(run_dir).run.duration
+    return _run_with_progress(lambda bar: resume_directory(run_dir, args.duration, bar),
+                              total, args.quiet, run_dir)
 
 
 def _render_summary(run_dir: Path, fmt: str) -> str:
@@ -97,8 +116,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a config file (TOML or JSON) into a directory")
     p.add_argument("config", help="run config, .toml or .json")
     p.add_argument("--out", required=True, help="run directory to write")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the directory's newest valid checkpoint")
+    p.add_argument("--duration", type=float, default=None, help="override run.duration [s]")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("resume", help="continue a run directory from its newest checkpoint")
+    p.add_argument("dir")
+    p.add_argument("--duration", type=float, default=None,
+                   help="extend a finished run to this duration [s]")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_resume)
 
     p = sub.add_parser("summary", help="print the summary of a run directory")
     p.add_argument("dir")
@@ -131,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValidationError as err:
         print(f"snoflo: invalid config:\n{err}", file=sys.stderr)
         return 2
-    except (ValueError, FileNotFoundError) as err:
+    except (ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"snoflo: {err}", file=sys.stderr)
         return 2
 

@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 MAX_FREE_DISKS = 2_000_000
 MAX_STEPS = 10**12
+MAX_BOUNDARIES = 10**6
 
 
 class _Section(BaseModel):
@@ -113,6 +114,11 @@ class RunOptions(_Section):
     profile_bin: float = Field(0.25, gt=0.0, le=10.0, description="height of the y-profile bins [d]")
     profile_every: float = Field(1e-5, gt=0.0, le=1.0,
                                  description="simulated time between profile samples [s]")
+    checkpoint_every: float | None = Field(
+        None, gt=0.0, le=1e4,
+        description="simulated time between checkpoints, besides every interval end [s]")
+    snapshot_every: float | None = Field(
+        None, gt=0.0, le=1e4, description="simulated time between particle snapshots (H5MD) [s]")
 
 
 class RunConfig(_Section):
@@ -140,6 +146,11 @@ class RunConfig(_Section):
         if rn.warmup_intervals >= self.n_intervals:
             raise ValueError(f"run.warmup_intervals = {rn.warmup_intervals} leaves none of the "
                              f"{self.n_intervals} intervals")
+        for name in ("checkpoint_every", "snapshot_every"):
+            every = getattr(rn, name)
+            if every is not None and rn.duration / every > MAX_BOUNDARIES:
+                raise ValueError(f"run.{name} = {every:g} s gives more than {MAX_BOUNDARIES} "
+                                 f"boundaries in run.duration = {rn.duration:g} s")
         if self.expected_steps > MAX_STEPS:
             raise ValueError(f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds {MAX_STEPS:.0e}")
         limit = self.stability_limit
@@ -226,6 +237,19 @@ class RunConfig(_Section):
     def content_hash(self) -> str:
         """SHA-256 of the canonical JSON form: equal configs, equal hashes."""
         return hashlib.sha256(canonical_json(self).encode()).hexdigest()
+
+    def trajectory_hash(self) -> str:
+        """Hash of everything but run.duration: configs that share it share their trajectory
+        up to the shorter duration, which is what lets a finished run be extended."""
+        data = self.model_dump(mode="json")
+        del data["run"]["duration"]
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+    def with_duration(self, duration: float) -> "RunConfig":
+        """The same run, longer or shorter (validated)."""
+        data = self.model_dump(mode="json")
+        data["run"]["duration"] = duration
+        return RunConfig.model_validate(data)
 
 
 def canonical_json(config: RunConfig) -> str:

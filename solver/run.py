@@ -1,11 +1,13 @@
-"""Driving the compiled loop interval by interval: the Python side of a run.
+"""Driving the compiled loop from boundary to boundary: the Python side of a run.
 
-`Simulation` owns the config, the parameter vector and the state record; it calls the kernel
-between boundaries (interval ends, and checkpoint times when storage asks for them), turns
-the kernel's sums into measurements and raises `SolverFailure` on an invalid run.
+`Simulation` owns the config, the parameter vector, the state record and the record of the
+run so far (completed intervals, the open interval's start); it calls the kernel between
+the boundaries of `solver.schedule`, turns the kernel's sums into measurements and raises
+`SolverFailure` on an invalid run. State record and run record together are a checkpoint.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -16,6 +18,7 @@ from .kernel import advance, prime
 from .layout import (C_T, FAIL_LIST_OVERFLOW, K_JUMPS, K_STEPS, N_INFO, OK,
                      S_PROFILE_T)
 from .measure import elastic_energy, interval_measurements, interval_profiles, kinetic_energy
+from .schedule import Boundary, schedule
 from .state import SolverState, initial_state, make_params
 from .workspace import make_workspace
 
@@ -33,23 +36,37 @@ def _grown(state: SolverState) -> SolverState:
                           pair_hist=pad(state.pair_hist))
 
 
+@dataclass
+class RunRecord:
+    """What a run has produced so far, beside its state arrays."""
+
+    intervals: list = field(default_factory=list)  #: completed {'measurements', 'profiles'}
+    interval_start: float = 0.0                     #: start of the open interval [s]
+    start_energy: tuple = (0.0, 0.0)                #: (kinetic, elastic) at its start [J]
+
+
+BoundaryFn = Callable[["Simulation", Boundary], None]
+
+
 class Simulation:
-    """One run of a RunConfig, resumable from any state record it produced."""
+    """One run of a RunConfig, resumable from any state and record it produced."""
 
     def __init__(self, config: RunConfig, state: SolverState | None = None,
-                 params: np.ndarray | None = None):
-        """Start at t = 0, or continue from `state` (a record this run produced).
+                 record: RunRecord | None = None, params: np.ndarray | None = None):
+        """Start at t = 0, or continue from `state` and `record` (a checkpoint of this run).
 
         `params` overrides the parameter vector derived from the config (tests use it to
         move the floor row); a fresh start is primed (list built, Verlet forces at t = 0).
         """
         self.config = config
         self.params = make_params(config) if params is None else params
+        self.schedule = schedule(config)
         fresh = state is None
         self.state = initial_state(config) if fresh else state
         self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
         if fresh:
             self.prime()
+        self.record = record if record is not None else RunRecord(start_energy=self.energies())
 
     def _grow_list(self) -> None:
         self.state = _grown(self.state)
@@ -70,20 +87,10 @@ class Simulation:
         """Simulated time [s]."""
         return float(self.state.clock[C_T])
 
-    def boundaries(self) -> np.ndarray:
-        """Ends of the averaging intervals [s]."""
-        n = self.config.n_intervals
-        return np.arange(1, n + 1) * self.config.run.interval
-
-    def interval_index(self) -> int:
-        """Index of the interval the clock is in (n_intervals when the run is done)."""
-        ends = self.boundaries()
-        return int(np.searchsorted(ends, self.time, side="right"))
-
-    def begin_interval(self) -> None:
-        """Zero the interval sums; energies at the start are recomputed from the state."""
-        self.state.sums[:] = 0.0
-        self.state.profile[:] = 0.0
+    @property
+    def done(self) -> bool:
+        """True once the last boundary is reached."""
+        return not self.schedule or self.time >= self.schedule[-1].time
 
     def energies(self) -> tuple[float, float]:
         """(kinetic, elastic) energy of the free disks now [J]."""
@@ -105,27 +112,37 @@ class Simulation:
             if progress is not None:
                 progress(self.time, int(s.counters[K_STEPS]), int(s.counters[K_JUMPS]))
 
-    def run_interval(self, t_end: float, progress: ProgressFn | None = None) -> dict:
-        """Run one averaging interval from the clock's time to t_end [s]; its results."""
-        t_start = self.time
-        self.begin_interval()
-        start_energy = self.energies()
-        self.advance_to(t_end, progress)
-        return self.finish_interval(t_start, start_energy)
-
-    def finish_interval(self, t_start: float, start_energy: tuple[float, float]) -> dict:
-        """Measurements and profiles of the interval that just ended at the clock's time."""
+    def close_interval(self) -> dict:
+        """Turn the open interval's sums into its results and open the next interval."""
         ke, el = self.energies()
         s = self.state
-        row = {"t_start": t_start, "t_end": self.time}
-        row.update(interval_measurements(s.sums, self.params, ke - start_energy[0],
-                                         el - start_energy[1]))
+        rec = self.record
+        row = {"t_start": rec.interval_start, "t_end": self.time}
+        row.update(interval_measurements(s.sums, self.params, ke - rec.start_energy[0],
+                                         el - rec.start_energy[1]))
         profiles = interval_profiles(s.profile, self.params, float(s.sums[S_PROFILE_T]))
-        return {"measurements": row, "profiles": profiles}
+        out = {"measurements": row, "profiles": profiles}
+        rec.intervals.append(out)
+        s.sums[:] = 0.0
+        s.profile[:] = 0.0
+        rec.interval_start = self.time
+        rec.start_energy = (ke, el)
+        return out
+
+    def run(self, progress: ProgressFn | None = None,
+            on_boundary: BoundaryFn | None = None) -> RunRecord:
+        """Run to the end of the schedule; `on_boundary(sim, boundary)` after each boundary."""
+        for boundary in self.schedule:
+            if boundary.time <= self.time:
+                continue
+            self.advance_to(boundary.time, progress)
+            if boundary.interval_end:
+                self.close_interval()
+            if on_boundary is not None:
+                on_boundary(self, boundary)
+        return self.record
 
 
 def run_config(config: RunConfig, progress: ProgressFn | None = None) -> list[dict]:
     """Run a whole config in memory; returns one {'measurements', 'profiles'} per interval."""
-    sim = Simulation(config)
-    return [sim.run_interval(float(t_end), progress) for t_end in sim.boundaries()]
-
+    return Simulation(config).run(progress).intervals

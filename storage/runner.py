@@ -1,4 +1,9 @@
-"""Running a config into a run directory: interval by interval, results kept on disk."""
+"""Running a config into a run directory, resumable at every checkpoint.
+
+At each boundary of the schedule: a snapshot if due, then the checkpoint (state and record),
+then, at an interval end, the results file. A crash between the two leaves a checkpoint that
+knows more than the results file; a resume rewrites the results from the checkpoint first.
+"""
 from __future__ import annotations
 
 import time
@@ -7,35 +12,106 @@ from pathlib import Path
 from solver.config import RunConfig
 from solver.failures import SolverFailure
 from solver.run import ProgressFn, Simulation
+from solver.schedule import Boundary
+from .checkpoint import checkpoint_paths, load_latest, write_checkpoint
 from .results import write_results
-from .rundir import package_version, write_config
+from .rundir import package_version, read_config, write_config
+from .trajectory import TrajectoryWriter
 
 
-def run_to_directory(config: RunConfig, run_dir: Path, progress: ProgressFn | None = None) -> dict:
-    """Run `config`, writing config.json and results.h5 into `run_dir` after every interval.
+class RunDirectoryError(ValueError):
+    """The directory cannot take this run (another config's checkpoints, nothing to resume)."""
 
-    Returns the results' metadata. A failed run keeps its completed intervals with status
-    'failed' and the error, then re-raises the SolverFailure.
+
+class _DirectoryRun:
+    """One sitting of a run in its directory: from a start or a checkpoint to the end."""
+
+    def __init__(self, config: RunConfig, run_dir: Path, resume: bool):
+        self.config = config
+        self.dir = run_dir
+        ckpt = load_latest(run_dir) if resume else None
+        if ckpt is not None and ckpt.meta["trajectory_hash"] != config.trajectory_hash():
+            raise RunDirectoryError(f"{run_dir} holds checkpoints of another config")
+        self.sim = Simulation(config, ckpt.state, ckpt.record) if ckpt else Simulation(config)
+        self.wall_before = ckpt.meta["wall_time"] if ckpt else 0.0
+        self.started = time.perf_counter()
+        self.trajectory = None
+        if config.run.snapshot_every is not None:
+            frames = ckpt.meta["snapshot_frames"] if ckpt else 0
+            self.trajectory = TrajectoryWriter(run_dir, config.n_free, package_version(), frames)
+            if ckpt is None:
+                self._snapshot()
+
+    def wall_time(self) -> float:
+        return self.wall_before + time.perf_counter() - self.started
+
+    def meta(self, status: str, error: str = "") -> dict:
+        return {"config": self.config.model_dump(mode="json"),
+                "config_hash": self.config.content_hash(), "version": package_version(),
+                "status": status, "error": error, "wall_time": self.wall_time()}
+
+    def write_results(self, status: str, error: str = "") -> None:
+        rec = self.sim.record
+        write_results(self.dir, self.meta(status, error),
+                      [iv["measurements"] for iv in rec.intervals],
+                      [iv["profiles"] for iv in rec.intervals])
+
+    def _snapshot(self) -> None:
+        s, p = self.sim.state, self.sim.params
+        self.trajectory.append(int(s.counters[0]), self.sim.time, s.pos, s.vel, p[4], s.top[1], p[0])
+
+    def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
+        if boundary.snapshot and self.trajectory is not None:
+            self._snapshot()
+        if boundary.checkpoint:
+            write_checkpoint(self.dir, sim.state, sim.record, {
+                "config_hash": self.config.content_hash(),
+                "trajectory_hash": self.config.trajectory_hash(),
+                "version": package_version(), "wall_time": self.wall_time(),
+                "snapshot_frames": self.trajectory.frames if self.trajectory else 0})
+        if boundary.interval_end:
+            self.write_results("completed" if sim.done else "running")
+
+    def run(self, progress: ProgressFn | None) -> dict:
+        try:
+            self.write_results("completed" if self.sim.done else "running")
+            self.sim.run(progress, self.on_boundary)
+        except SolverFailure as failure:
+            self.write_results("failed", str(failure))
+            raise
+        finally:
+            if self.trajectory is not None:
+                self.trajectory.close()
+        return self.meta("completed")
+
+
+def run_to_directory(config: RunConfig, run_dir: Path, progress: ProgressFn | None = None,
+                     resume: bool = False) -> dict:
+    """Run `config` into `run_dir` (resuming from its newest checkpoint if `resume`).
+
+    Returns the results' metadata. A failed run keeps its completed intervals and its last
+    good checkpoint, marks the results 'failed' with the error and re-raises SolverFailure.
     """
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    if not resume and checkpoint_paths(run_dir):
+        raise RunDirectoryError(f"{run_dir} already holds a run: resume it, or choose another directory")
+    job = _DirectoryRun(config, run_dir, resume)
     write_config(run_dir, config)
-    started = time.perf_counter()
-    meta = {"config": config.model_dump(mode="json"), "config_hash": config.content_hash(),
-            "version": package_version(), "status": "running", "error": "", "wall_time": 0.0}
-    intervals, profiles = [], []
-    sim = Simulation(config)
-    try:
-        for t_end in sim.boundaries():
-            out = sim.run_interval(float(t_end), progress)
-            intervals.append(out["measurements"])
-            profiles.append(out["profiles"])
-            meta["wall_time"] = time.perf_counter() - started
-            write_results(run_dir, meta, intervals, profiles)
-    except SolverFailure as failure:
-        meta.update(status="failed", error=str(failure), wall_time=time.perf_counter() - started)
-        write_results(run_dir, meta, intervals, profiles)
-        raise
-    meta.update(status="completed", wall_time=time.perf_counter() - started)
-    write_results(run_dir, meta, intervals, profiles)
-    return meta
+    return job.run(progress)
+
+
+def resume_directory(run_dir: Path, duration: float | None = None,
+                     progress: ProgressFn | None = None) -> dict:
+    """Continue the run in `run_dir` from its newest checkpoint, optionally to a new duration."""
+    run_dir = Path(run_dir)
+    config = read_config(run_dir)
+    if duration is not None:
+        if duration < config.run.duration:
+            raise RunDirectoryError(f"--duration {duration:g} s is shorter than the run's "
+                                    f"{config.run.duration:g} s")
+        config = config.with_duration(duration)
+        write_config(run_dir, config)
+    if not checkpoint_paths(run_dir):
+        raise RunDirectoryError(f"{run_dir} has no checkpoint to resume from")
+    return _DirectoryRun(config, run_dir, resume=True).run(progress)

@@ -1,4 +1,6 @@
 """Sheared thesis-scene runs: energy balance, determinism, symmetry, search equivalence."""
+import copy
+
 import numpy as np
 import pytest
 
@@ -44,7 +46,7 @@ def test_all_pairs_and_cell_list_give_the_same_trajectory(scene):
         config = thesis(scene=scene, drive={"overburden": 15000},
                         numerics={"neighbour_search": search}, run={"duration": 0.01, "interval": 0.01})
         sim = Simulation(config)
-        runs[search] = (sim.run_interval(0.01)["measurements"], sim.state)
+        runs[search] = (sim.run().intervals[0]["measurements"], sim.state)
     (m_a, s_a), (m_c, s_c) = runs["all_pairs"], runs["cell_list"]
     assert s_c.counters[3] > 10  # the list was rebuilt along the way
     assert np.array_equal(s_a.pos, s_c.pos) and np.array_equal(s_a.vel, s_c.vel)
@@ -55,6 +57,7 @@ def test_shifting_every_x_leaves_measurements_unchanged():
     config = thesis(drive={"overburden": 40000}, run={"duration": 4e-3, "interval": 2e-3})
     warm = Simulation(config)
     warm.advance_to(2e-3)
+    warm.close_interval()  # measure from 2 ms on
     shift = 0.37123 * config.particles.diameter
     period = config.scene.width * config.particles.diameter
     state = warm.state.copy()
@@ -63,8 +66,10 @@ def test_shifting_every_x_leaves_measurements_unchanged():
     state.top[T_X] = np.mod(state.top[T_X] + shift, period)
     params = warm.params.copy()
     params[P_X_FLOOR] = shift
-    moved = Simulation(config, state=state, params=params).run_interval(2.2e-3)["measurements"]
-    base = warm.run_interval(2.2e-3)["measurements"]
+    moved = Simulation(config, state=state, record=copy.deepcopy(warm.record), params=params)
+    for sim in (moved, warm):
+        sim.advance_to(2.2e-3)
+    moved, base = moved.close_interval()["measurements"], warm.close_interval()["measurements"]
     assert base["steps"] > 1000 and base["contact_time_fraction"] > 0.5
     for name, value in base.items():
         assert moved[name] == pytest.approx(value, rel=1e-6, abs=1e-12), name

@@ -1,0 +1,158 @@
+"""Checkpoints: the complete solver state and run record, written atomically, kept in pairs.
+
+ckpt-<seq>.h5  attrs: format, seq, time [s], config_hash, version, record (JSON), wall_time,
+               snapshot_frames, checksum (SHA-256 over every array and attribute above)
+  state/<field>             every array of solver.state.SolverState
+  profiles/<name>           (intervals, bins) profiles of the completed intervals
+
+A checkpoint is written to a temporary file in the run directory, fsynced, renamed onto its
+final name and the directory fsynced; the newest two are kept. Loading takes the newest one
+whose checksum holds and warns about each newer one it had to pass over.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import uuid
+import warnings
+from pathlib import Path
+from typing import NamedTuple
+
+import h5py
+import numpy as np
+
+from solver.measure import PROFILES
+from solver.run import RunRecord
+from solver.state import SolverState
+from .results import fsync_dir
+
+FORMAT = "snoflo-checkpoint-1"
+KEEP = 2
+_NAME = re.compile(r"^ckpt-(\d{8})\.h5$")
+
+
+class CheckpointWarning(UserWarning):
+    """A checkpoint was unreadable or corrupt and an older one is used instead."""
+
+
+class Checkpoint(NamedTuple):
+    """A loaded checkpoint."""
+
+    path: Path
+    seq: int
+    state: SolverState
+    record: RunRecord
+    meta: dict   #: config_hash, version, wall_time [s], snapshot_frames, time [s]
+
+
+def _record_json(record: RunRecord) -> str:
+    rows = [iv["measurements"] for iv in record.intervals]
+    return json.dumps({"rows": rows, "interval_start": record.interval_start,
+                       "start_energy": list(record.start_energy)}, sort_keys=True)
+
+
+def _profile_arrays(record: RunRecord) -> dict[str, np.ndarray]:
+    if not record.intervals:
+        return {}
+    out = {"y_d": np.asarray(record.intervals[0]["profiles"]["y_d"])}
+    for name in PROFILES:
+        out[name] = np.array([iv["profiles"][name] for iv in record.intervals])
+    return out
+
+
+def _checksum(state_arrays: dict, profiles: dict, attrs: dict) -> str:
+    h = hashlib.sha256()
+    for group in (state_arrays, profiles):
+        for name in sorted(group):
+            a = np.ascontiguousarray(group[name])
+            h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+            h.update(a.tobytes())
+    h.update(json.dumps(attrs, sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def checkpoint_paths(run_dir: Path) -> list[tuple[int, Path]]:
+    """(seq, path) of the checkpoints in a run directory, newest first."""
+    found = []
+    if not Path(run_dir).is_dir():
+        return found
+    for p in Path(run_dir).iterdir():
+        m = _NAME.match(p.name)
+        if m:
+            found.append((int(m.group(1)), p))
+    return sorted(found, reverse=True)
+
+
+def write_checkpoint(run_dir: Path, state: SolverState, record: RunRecord, meta: dict) -> Path:
+    """Write the next checkpoint atomically and drop all but the newest KEEP."""
+    run_dir = Path(run_dir)
+    existing = checkpoint_paths(run_dir)
+    seq = existing[0][0] + 1 if existing else 1
+    arrays = state._asdict()
+    profiles = _profile_arrays(record)
+    attrs = {"format": FORMAT, "seq": seq, "time": float(state.clock[0]),
+             "record": _record_json(record), **meta}
+    final = run_dir / f"ckpt-{seq:08d}.h5"
+    tmp = run_dir / f".ckpt-{seq:08d}.{uuid.uuid4().hex}.partial"
+    try:
+        with h5py.File(tmp, "w") as f:
+            for name, a in arrays.items():
+                f.create_dataset(f"state/{name}", data=a)
+            for name, a in profiles.items():
+                f.create_dataset(f"profiles/{name}", data=a)
+            for key, value in attrs.items():
+                f.attrs[key] = value
+            f.attrs["checksum"] = _checksum(arrays, profiles, attrs)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, final)
+        fsync_dir(run_dir)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    for _, old in checkpoint_paths(run_dir)[KEEP:]:
+        old.unlink()
+    return final
+
+
+def _read(path: Path) -> Checkpoint:
+    with h5py.File(path, "r") as f:
+        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        arrays = {name: f[f"state/{name}"][()] for name in SolverState._fields}
+        profiles = {name: f[f"profiles/{name}"][()] for name in f.get("profiles", {})}
+    stored = attrs.pop("checksum")
+    if attrs.get("format") != FORMAT:
+        raise ValueError(f"not a {FORMAT} file")
+    if _checksum(arrays, profiles, attrs) != stored:
+        raise ValueError("checksum mismatch")
+    rec = json.loads(attrs.pop("record"))
+    intervals = []
+    for k, row in enumerate(rec["rows"]):
+        prof = {"y_d": profiles["y_d"], **{n: profiles[n][k] for n in PROFILES}}
+        intervals.append({"measurements": row, "profiles": prof})
+    record = RunRecord(intervals=intervals, interval_start=rec["interval_start"],
+                       start_energy=tuple(rec["start_energy"]))
+    return Checkpoint(path, int(attrs["seq"]), SolverState(**arrays), record, attrs)
+
+
+def load_latest(run_dir: Path) -> Checkpoint | None:
+    """The newest valid checkpoint, or None if the directory has none."""
+    failures = []
+    for _, path in checkpoint_paths(run_dir):
+        try:
+            ckpt = _read(path)
+        except Exception as err:  # a truncated file fails in h5py, a flipped byte in the checksum
+            failures.append(f"{path.name} ({err})")
+            continue
+        for bad in failures:
+            warnings.warn(f"checkpoint {bad} is unusable; resuming from {path.name} "
+                          f"(t = {ckpt.meta['time']:.6g} s)", CheckpointWarning, stacklevel=2)
+        return ckpt
+    if failures:
+        raise RuntimeError(f"no usable checkpoint in {run_dir}: " + "; ".join(failures))
+    return None

@@ -1,0 +1,233 @@
+"""Checkpoints, crash safety and bit-exact resume of run directories."""
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import thesis
+from solver import Simulation
+from solver.state import SolverState
+from storage import checkpoint as ckpt_module
+from storage.checkpoint import CheckpointWarning, checkpoint_paths, load_latest, write_checkpoint
+from storage.results import read_results
+from storage.runner import RunDirectoryError, resume_directory, run_to_directory
+
+RUN = {"duration": 0.5, "interval": 0.1, "checkpoint_every": 0.01, "snapshot_every": 0.05}
+
+
+def config(**run):
+    return thesis(drive={"overburden": 15000}, run={**RUN, **run})
+
+
+def final_state(run_dir):
+    return load_latest(run_dir).state
+
+
+def assert_same_run(a, b):
+    """Every measurement, profile, snapshot and final state array equal, bit for bit."""
+    ra, rb = read_results(a), read_results(b)
+    assert ra["meta"]["status"] == rb["meta"]["status"] == "completed"
+    assert ra["intervals"] == rb["intervals"]
+    for name in ra["profiles"]:
+        np.testing.assert_array_equal(ra["profiles"][name], rb["profiles"][name])
+    for name, x in final_state(a)._asdict().items():
+        np.testing.assert_array_equal(x, getattr(final_state(b), name), err_msg=name)
+    if (a / "trajectory.h5").exists():
+        with h5py.File(a / "trajectory.h5") as fa, h5py.File(b / "trajectory.h5") as fb:
+            pa = fa["particles/disks/position/value"][()]
+            assert pa.shape[0] == fa["snoflo/committed_frames"][0] > 1
+            np.testing.assert_array_equal(pa, fb["particles/disks/position/value"][()])
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reference")
+    run_to_directory(config(), out)
+    return out
+
+
+def test_every_state_array_round_trips(tmp_path):
+    sim = Simulation(config())
+    sim.advance_to(0.012)
+    sim.close_interval()
+    sim.advance_to(0.015)
+    write_checkpoint(tmp_path, sim.state, sim.record, {"wall_time": 1.5, "tag": "x"})
+    back = load_latest(tmp_path)
+    assert back.state._fields == SolverState._fields
+    for name, x in sim.state._asdict().items():
+        y = getattr(back.state, name)
+        assert x.dtype == y.dtype and x.shape == y.shape
+        np.testing.assert_array_equal(x, y, err_msg=name)
+    assert back.record.interval_start == sim.record.interval_start
+    assert back.record.start_energy == sim.record.start_energy
+    assert back.record.intervals[0]["measurements"] == sim.record.intervals[0]["measurements"]
+    assert back.meta["wall_time"] == 1.5 and back.meta["time"] == sim.time
+
+
+def test_only_two_checkpoints_are_kept(reference):
+    assert len(checkpoint_paths(reference)) == 2
+
+
+def _snoflo(*args):
+    return subprocess.Popen([sys.executable, "-m", "service.cli", *args, "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def _kill_after_first_checkpoint(proc, run_dir, rng):
+    deadline = time.time() + 120
+    while not checkpoint_paths(run_dir) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.005)
+    time.sleep(rng.uniform(0.0, 0.2))
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGKILL)
+    proc.wait()
+
+
+def test_sigkill_and_resume_equals_uninterrupted(reference, tmp_path):
+    cfg = tmp_path / "run.json"
+    cfg.write_text(config().model_dump_json())
+    run_dir = tmp_path / "killed"
+    rng = random.Random(20261213)
+    first = _snoflo("run", str(cfg), "--out", str(run_dir))
+    _kill_after_first_checkpoint(first, run_dir, rng)
+    assert first.returncode == -signal.SIGKILL
+    assert read_results(run_dir)["meta"]["status"] == "running"
+    kills = 1
+    while kills < 4:
+        proc = _snoflo("resume", str(run_dir))
+        _kill_after_first_checkpoint(proc, run_dir, rng)
+        if proc.returncode == 0:
+            break
+        kills += 1
+    final = _snoflo("resume", str(run_dir))
+    assert final.wait() == 0, final.stderr.read().decode()
+    assert_same_run(run_dir, reference)
+
+
+def test_crash_inside_a_checkpoint_write_keeps_the_previous_one(tmp_path, monkeypatch):
+    run_dir = tmp_path / "crash"
+    cfg = config(duration=0.1, checkpoint_every=0.02)
+    calls = {"n": 0}
+    real_replace = os.replace
+
+    def dying_replace(src, dst):
+        if "ckpt-" in str(dst):
+            calls["n"] += 1
+            if calls["n"] == 3:  # the third checkpoint dies between fsync and rename
+                raise KeyboardInterrupt("killed between fsync and rename")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(ckpt_module.os, "replace", dying_replace)
+    with pytest.raises(KeyboardInterrupt):
+        run_to_directory(cfg, run_dir)
+    monkeypatch.setattr(ckpt_module.os, "replace", real_replace)
+    assert [p.name for _, p in checkpoint_paths(run_dir)] == ["ckpt-00000002.h5", "ckpt-00000001.h5"]
+    assert not list(run_dir.glob(".ckpt-*.partial"))  # the writer removed its temporary file
+    resume_directory(run_dir)
+    ref = tmp_path / "ref"
+    run_to_directory(cfg, ref)
+    assert_same_run(run_dir, ref)
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip"])
+def test_corrupt_newest_checkpoint_falls_back_and_ends_identical(reference, tmp_path, damage):
+    run_dir = tmp_path / damage
+    sim_config = config()
+    stop_at = {"n": 0}
+
+    class Stop(Exception):
+        pass
+
+    real_write = ckpt_module.write_checkpoint
+
+    def write_then_stop(*args, **kw):
+        path = real_write(*args, **kw)
+        stop_at["n"] += 1
+        if stop_at["n"] == 24:
+            raise Stop
+        return path
+
+    import storage.runner as runner
+    runner.write_checkpoint = write_then_stop
+    try:
+        with pytest.raises(Stop):
+            run_to_directory(sim_config, run_dir)
+    finally:
+        runner.write_checkpoint = real_write
+    newest = checkpoint_paths(run_dir)[0][1]
+    data = bytearray(newest.read_bytes())
+    if damage == "truncate":
+        data = data[: len(data) // 2]
+    else:
+        for k in range(len(data) - 4000, len(data) - 3000, 97):
+            data[k] ^= 0xFF
+    newest.write_bytes(bytes(data))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        resume_directory(run_dir)
+    assert any(issubclass(w.category, CheckpointWarning) and newest.name in str(w.message)
+               for w in caught)
+    assert_same_run(run_dir, reference)
+
+
+def test_extending_a_finished_run_equals_the_longer_run(tmp_path):
+    short, long_ = tmp_path / "short", tmp_path / "long"
+    run_to_directory(config(duration=0.2), short)
+    resume_directory(short, duration=0.4)
+    run_to_directory(config(duration=0.4), long_)
+    assert_same_run(short, long_)
+    assert read_results(short)["meta"]["config"]["run"]["duration"] == 0.4
+
+
+def test_a_directory_refuses_a_second_run_and_another_config(reference, tmp_path):
+    with pytest.raises(RunDirectoryError, match="already holds a run"):
+        run_to_directory(config(), reference)
+    with pytest.raises(RunDirectoryError, match="another config"):
+        run_to_directory(thesis(run=RUN), reference, resume=True)
+
+
+def test_partial_run_summary_shows_completed_intervals(tmp_path):
+    from service.cli import _render_summary
+    run_dir = tmp_path / "partial"
+    cfg = config()
+
+    import storage.runner as runner
+    real = runner.write_results
+    count = {"n": 0}
+
+    def stop_after_two(*a, **k):
+        real(*a, **k)
+        count["n"] += 1
+        if count["n"] == 3:  # the initial write, then two interval ends
+            raise KeyboardInterrupt
+
+    runner.write_results = stop_after_two
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_to_directory(cfg, run_dir)
+    finally:
+        runner.write_results = real
+    text = _render_summary(run_dir, "table")
+    assert "status: running" in text and "0.1-0.2 s" in text and "0.2-0.3 s" not in text
+
+
+def test_h5md_snapshots_open_in_mdanalysis(reference):
+    import MDAnalysis as mda
+    u = mda.Universe.empty(9, trajectory=False)
+    u.load_new(str(reference / "trajectory.h5"), format="H5MD", convert_units=False)
+    assert len(u.trajectory) == 11  # t = 0 and every 0.05 s to 0.5 s
+    with h5py.File(reference / "trajectory.h5") as f:
+        pos = f["particles/disks/position/value"][()]
+        edges = f["particles/disks/box/edges/value"][()]
+    for k, ts in enumerate(u.trajectory):
+        np.testing.assert_allclose(ts.positions, pos[k], rtol=1e-6)  # MDAnalysis keeps float32
+        np.testing.assert_allclose(ts.dimensions[:3], edges[k], rtol=1e-6)
+    assert np.all(pos[:, :, 2] == 0) and edges[0][0] == pytest.approx(0.004)
+    np.testing.assert_array_equal(pos[-1][:, :2], final_state(reference).pos)
