@@ -1,7 +1,8 @@
 """Checkpoints: the complete solver state and run record, written atomically, kept in pairs.
 
-ckpt-<seq>.h5  attrs: format, seq, time [s], config_hash, version, record (JSON), wall_time,
-               snapshot_frames, checksum (SHA-256 over every array and attribute above)
+ckpt-<seq>.h5  attrs: meta (JSON: format, seq, time [s], record, config_hash, trajectory_hash,
+               version, wall_time [s], snapshot_frames), checksum (SHA-256 over every array
+               and the meta text)
   state/<field>             every array of solver.state.SolverState
   profiles/<name>           (intervals, bins) profiles of the completed intervals
 
@@ -85,47 +86,58 @@ def checkpoint_paths(run_dir: Path) -> list[tuple[int, Path]]:
     return sorted(found, reverse=True)
 
 
-def write_checkpoint(run_dir: Path, state: SolverState, record: RunRecord, meta: dict) -> Path:
-    """Write the next checkpoint atomically and drop all but the newest KEEP."""
-    run_dir = Path(run_dir)
-    existing = checkpoint_paths(run_dir)
-    seq = existing[0][0] + 1 if existing else 1
-    arrays = state._asdict()
-    profiles = _profile_arrays(record)
-    attrs = {"format": FORMAT, "seq": seq, "time": float(state.clock[0]),
-             "record": _record_json(record), **meta}
-    final = run_dir / f"ckpt-{seq:08d}.h5"
-    tmp = run_dir / f".ckpt-{seq:08d}.{uuid.uuid4().hex}.partial"
-    try:
-        with h5py.File(tmp, "w") as f:
-            for name, a in arrays.items():
-                f.create_dataset(f"state/{name}", data=a)
-            for name, a in profiles.items():
-                f.create_dataset(f"profiles/{name}", data=a)
-            for key, value in attrs.items():
-                f.attrs[key] = value
-            f.attrs["checksum"] = _checksum(arrays, profiles, attrs)
-        fd = os.open(tmp, os.O_RDONLY)
+class CheckpointWriter:
+    """Writes a run directory's checkpoints in sequence, keeping the newest KEEP."""
+
+    def __init__(self, run_dir: Path):
+        self.dir = Path(run_dir)
+        self.kept = [p for _, p in sorted(checkpoint_paths(self.dir))]  # oldest first
+        self.seq = checkpoint_paths(self.dir)[0][0] if self.kept else 0
+
+    def write(self, state: SolverState, record: RunRecord, meta: dict) -> Path:
+        """Write the next checkpoint atomically; returns its path."""
+        self.seq += 1
+        arrays = state._asdict()
+        profiles = _profile_arrays(record)
+        attrs = {"format": FORMAT, "seq": self.seq, "time": float(state.clock[0]),
+                 "record": _record_json(record), **meta}
+        final = self.dir / f"ckpt-{self.seq:08d}.h5"
+        tmp = self.dir / f".ckpt-{self.seq:08d}.{uuid.uuid4().hex}.partial"
         try:
-            os.fsync(fd)
+            with h5py.File(tmp, "w", libver="latest") as f:
+                for group, data in (("state", arrays), ("profiles", profiles)):
+                    g = f.create_group(group)
+                    for name, a in data.items():
+                        g.create_dataset(name, data=a)
+                f.attrs["meta"] = json.dumps(attrs, sort_keys=True)
+                f.attrs["checksum"] = _checksum(arrays, profiles, attrs)
+            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+            os.replace(tmp, final)
+            fsync_dir(self.dir)
         finally:
-            os.close(fd)
-        os.replace(tmp, final)
-        fsync_dir(run_dir)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    for _, old in checkpoint_paths(run_dir)[KEEP:]:
-        old.unlink()
-    return final
+            if tmp.exists():
+                tmp.unlink()
+        self.kept.append(final)
+        while len(self.kept) > KEEP:
+            self.kept.pop(0).unlink(missing_ok=True)
+        return final
+
+
+def write_checkpoint(run_dir: Path, state: SolverState, record: RunRecord, meta: dict) -> Path:
+    """Write one checkpoint into `run_dir` (next in sequence) and keep the newest KEEP."""
+    return CheckpointWriter(run_dir).write(state, record, meta)
 
 
 def _read(path: Path) -> Checkpoint:
     with h5py.File(path, "r") as f:
-        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        attrs = json.loads(f.attrs["meta"])
+        stored = f.attrs["checksum"]
         arrays = {name: f[f"state/{name}"][()] for name in SolverState._fields}
         profiles = {name: f[f"profiles/{name}"][()] for name in f.get("profiles", {})}
-    stored = attrs.pop("checksum")
     if attrs.get("format") != FORMAT:
         raise ValueError(f"not a {FORMAT} file")
     if _checksum(arrays, profiles, attrs) != stored:

@@ -1,11 +1,14 @@
 """Running a config into a run directory, resumable at every checkpoint.
 
 At each boundary of the schedule: a snapshot if due, then the checkpoint (state and record),
-then, at an interval end, the results file. A crash between the two leaves a checkpoint that
-knows more than the results file; a resume rewrites the results from the checkpoint first.
+then, at an interval end, the results file. The writes run in this order on a background
+thread from copies of the state, while the next stretch is computed. A crash between two
+writes leaves a checkpoint that knows more than the results file; a resume rewrites the
+results from the checkpoint first.
 """
 from __future__ import annotations
 
+import copy
 import time
 from pathlib import Path
 
@@ -13,7 +16,8 @@ from solver.config import RunConfig
 from solver.failures import SolverFailure
 from solver.run import ProgressFn, Simulation
 from solver.schedule import Boundary
-from .checkpoint import checkpoint_paths, load_latest, write_checkpoint
+from .background import OrderedWriter
+from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest
 from .results import write_results
 from .rundir import package_version, read_config, write_config
 from .trajectory import TrajectoryWriter
@@ -35,10 +39,13 @@ class _DirectoryRun:
         self.sim = Simulation(config, ckpt.state, ckpt.record) if ckpt else Simulation(config)
         self.wall_before = ckpt.meta["wall_time"] if ckpt else 0.0
         self.started = time.perf_counter()
+        self.checkpoints = CheckpointWriter(run_dir)
+        self.writer = OrderedWriter()
         self.trajectory = None
+        self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.run.snapshot_every is not None:
-            frames = ckpt.meta["snapshot_frames"] if ckpt else 0
-            self.trajectory = TrajectoryWriter(run_dir, config.n_free, package_version(), frames)
+            self.trajectory = TrajectoryWriter(run_dir, config.n_free, package_version(),
+                                               self.frames)
             if ckpt is None:
                 self._snapshot()
 
@@ -51,24 +58,26 @@ class _DirectoryRun:
                 "status": status, "error": error, "wall_time": self.wall_time()}
 
     def write_results(self, status: str, error: str = "") -> None:
-        rec = self.sim.record
-        write_results(self.dir, self.meta(status, error),
-                      [iv["measurements"] for iv in rec.intervals],
-                      [iv["profiles"] for iv in rec.intervals])
+        """Queue the results file as the record stands now."""
+        rows = [iv["measurements"] for iv in self.sim.record.intervals]
+        profiles = [iv["profiles"] for iv in self.sim.record.intervals]
+        self.writer.submit(write_results, self.dir, self.meta(status, error), rows, profiles)
 
     def _snapshot(self) -> None:
         s, p = self.sim.state, self.sim.params
-        self.trajectory.append(int(s.counters[0]), self.sim.time, s.pos, s.vel, p[4], s.top[1], p[0])
+        self.frames += 1
+        self.writer.submit(self.trajectory.append, int(s.counters[0]), self.sim.time,
+                           s.pos.copy(), s.vel.copy(), p[4], s.top[1], p[0])
 
     def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
         if boundary.snapshot and self.trajectory is not None:
             self._snapshot()
         if boundary.checkpoint:
-            write_checkpoint(self.dir, sim.state, sim.record, {
+            self.writer.submit(self.checkpoints.write, sim.state.copy(), copy.deepcopy(sim.record), {
                 "config_hash": self.config.content_hash(),
                 "trajectory_hash": self.config.trajectory_hash(),
                 "version": package_version(), "wall_time": self.wall_time(),
-                "snapshot_frames": self.trajectory.frames if self.trajectory else 0})
+                "snapshot_frames": self.frames})
         if boundary.interval_end:
             self.write_results("completed" if sim.done else "running")
 
@@ -80,8 +89,11 @@ class _DirectoryRun:
             self.write_results("failed", str(failure))
             raise
         finally:
-            if self.trajectory is not None:
-                self.trajectory.close()
+            try:
+                self.writer.close()
+            finally:
+                if self.trajectory is not None:
+                    self.trajectory.close()
         return self.meta("completed")
 
 

@@ -145,28 +145,29 @@ def test_corrupt_newest_checkpoint_falls_back_and_ends_identical(reference, tmp_
     class Stop(Exception):
         pass
 
-    real_write = ckpt_module.write_checkpoint
+    real_write = ckpt_module.CheckpointWriter.write
 
-    def write_then_stop(*args, **kw):
-        path = real_write(*args, **kw)
+    def write_then_stop(self, *args, **kw):
+        path = real_write(self, *args, **kw)
         stop_at["n"] += 1
         if stop_at["n"] == 24:
             raise Stop
         return path
 
-    import storage.runner as runner
-    runner.write_checkpoint = write_then_stop
+    ckpt_module.CheckpointWriter.write = write_then_stop
     try:
         with pytest.raises(Stop):
             run_to_directory(sim_config, run_dir)
     finally:
-        runner.write_checkpoint = real_write
+        ckpt_module.CheckpointWriter.write = real_write
     newest = checkpoint_paths(run_dir)[0][1]
     data = bytearray(newest.read_bytes())
     if damage == "truncate":
         data = data[: len(data) // 2]
-    else:
-        for k in range(len(data) - 4000, len(data) - 3000, 97):
+    else:  # flip bytes inside the velocities: the file still opens, the checksum does not hold
+        with h5py.File(newest) as f:
+            start = f["state/vel"].id.get_offset()
+        for k in range(start + 3, start + 60, 7):
             data[k] ^= 0xFF
     newest.write_bytes(bytes(data))
     with warnings.catch_warnings(record=True) as caught:
