@@ -50,17 +50,10 @@ def _cmd_resume(args) -> int:
 
 
 def _render_summary(run_dir: Path, fmt: str) -> str:
-    from solver.summary import summarize, to_csv, to_json, to_table
-    from storage.results import read_results
+    from solver.summary import to_csv, to_json, to_table
+    from storage.summary import load_summary
 
-    res = read_results(run_dir)
-    meta = res["meta"]
-    warmup = meta["config"]["run"].get("warmup_intervals", 0)
-    warmup = min(warmup, max(len(res["intervals"]) - 1, 0))
-    summary = summarize(meta["config"], res["intervals"], warmup, meta.get("status", "unknown"))
-    if meta.get("error"):
-        summary["error"] = meta["error"]
-    return {"json": to_json, "csv": to_csv, "table": to_table}[fmt](summary)
+    return {"json": to_json, "csv": to_csv, "table": to_table}[fmt](load_summary(run_dir))
 
 
 def _cmd_summary(args) -> int:
@@ -109,6 +102,40 @@ def _collision_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
+def _cmd_serve(args) -> int:
+    from .server import Service, configure
+
+    configure(data_dir=args.data, workers=args.workers)
+    Service(args.host, args.port, args.workers).serve_forever()
+    return 0
+
+
+def _cmd_worker(args) -> int:
+    import signal
+    import threading
+
+    from .server import configure
+    from .settings import get_settings
+    from .supervisor import WorkerPool
+
+    configure(data_dir=args.data, workers=args.workers)
+    pool = WorkerPool(get_settings().data_dir, args.workers or get_settings().workers)
+    done = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: done.set())
+    pool.start()
+    done.wait()
+    pool.stop()
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from .demo import run_demo
+
+    return run_demo(Path(args.out), Path(args.data) if args.data else None, args.workers,
+                    args.duration, args.mode)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="snoflo", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -133,6 +160,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir")
     p.add_argument("--format", choices=["table", "csv", "json"], default="table")
     p.set_defaults(func=_cmd_summary)
+
+    p = sub.add_parser("serve", help="the HTTP API and its worker processes")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--data", default=None, help="data directory (default: $SNOFLO_DATA_DIR or ./snoflo-data)")
+    p.set_defaults(func=_cmd_serve)
+
+    p = sub.add_parser("worker", help="worker processes alone, on a data directory")
+    p.add_argument("--data", default=None, help="data directory shared with the API")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.set_defaults(func=_cmd_worker)
+
+    p = sub.add_parser("demo", help="the thesis's table 1 through the service, with plots")
+    p.add_argument("--out", default="demo-output", help="folder for the table and PNG plots")
+    p.add_argument("--data", default=None, help="data directory (default: a fresh temporary one)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--duration", type=float, default=1.0, help="simulated seconds per run")
+    p.add_argument("--mode", choices=["faithful", "modern"], default="faithful",
+                   help="the thesis program's law and integrator, or the documented defaults")
+    p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser("collide", help="the isolated head-on collision")
     _collision_options(p)

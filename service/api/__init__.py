@@ -1,0 +1,1 @@
+"""The HTTP API (FastAPI): runs, sweeps, health."""

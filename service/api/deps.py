@@ -1,0 +1,43 @@
+"""Dependencies of the routes: settings, registry, authorisation, run lookup."""
+from __future__ import annotations
+
+import secrets
+from functools import lru_cache
+from typing import Annotated
+
+from fastapi import Depends, Header, HTTPException, Path, status
+
+from ..registry import Registry
+from ..settings import Settings, get_settings
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+
+RUN_ID = r"^[0-9a-f]{32}$"
+RunId = Annotated[str, Path(pattern=RUN_ID, description="opaque run id (32 hex digits)")]
+SweepId = Annotated[str, Path(pattern=RUN_ID, description="opaque sweep id (32 hex digits)")]
+
+
+@lru_cache(maxsize=8)
+def _registry_for(data_dir: str) -> Registry:
+    return Registry(data_dir)
+
+
+def get_registry(settings: SettingsDep) -> Registry:
+    """The registry under the settings' data directory."""
+    return _registry_for(str(settings.data_dir))
+
+
+RegistryDep = Annotated[Registry, Depends(get_registry)]
+
+
+def require_token(settings: SettingsDep, authorization: Annotated[str | None, Header()] = None) -> None:
+    """With SNOFLO_TOKEN set, mutating endpoints need `Authorization: Bearer <token>`."""
+    if settings.token is None:
+        return
+    expected = f"Bearer {settings.token}"
+    if authorization is None or not secrets.compare_digest(authorization.encode(), expected.encode()):
+        raise HTTPException(status.HTTP_401_UNAUTHORIZED, "missing or wrong bearer token",
+                            headers={"WWW-Authenticate": "Bearer"})
+
+
+Mutating = [Depends(require_token)]

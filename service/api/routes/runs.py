@@ -1,0 +1,109 @@
+"""/runs: submit, list, inspect, summarise, resume, cancel, download."""
+from __future__ import annotations
+
+from typing import Literal
+
+from fastapi import APIRouter, HTTPException, Query, Response, status
+from fastapi.responses import FileResponse, PlainTextResponse
+
+from solver.config import RunConfig, canonical_json
+from solver.summary import to_csv, to_json
+from storage.results import RESULTS_NAME
+from storage.summary import load_summary
+from ...jobs import RESUMABLE, JobStatus
+from ..convert import admit, check_queue, estimate, run_public
+from ..deps import Mutating, RegistryDep, RunId, SettingsDep
+from ..schemas import ResumeRequest, RunCreated, RunPublic, RunsPublic
+
+router = APIRouter(prefix="/runs", tags=["runs"])
+
+
+def _row(registry, run_id: str) -> dict:
+    row = registry.get(run_id)
+    if row is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no run {run_id}")
+    return row
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, response_model=RunCreated, dependencies=Mutating)
+def submit_run(config: RunConfig, registry: RegistryDep, settings: SettingsDep, response: Response,
+               force: bool = False) -> RunCreated:
+    """Queue a run; the same config returns the existing run unless `force`."""
+    admit(config, settings)
+    check_queue(registry, settings, 1)
+    row, created = registry.submit(canonical_json(config), config.content_hash(),
+                                   config.run.duration, settings.max_attempts, force)
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return RunCreated(id=row["id"], status=row["status"], created=created, estimate=estimate(config))
+
+
+@router.get("", response_model=RunsPublic)
+def list_runs(registry: RegistryDep, status_: JobStatus | None = Query(None, alias="status"),
+              limit: int = Query(1000, ge=1, le=10000), offset: int = Query(0, ge=0)) -> RunsPublic:
+    """Runs in submission order, optionally of one status."""
+    rows = registry.list(status_.value if status_ else None, limit, offset)
+    return RunsPublic(data=[run_public(r) for r in rows], count=len(rows))
+
+
+@router.get("/{run_id}", response_model=RunPublic)
+def get_run(run_id: RunId, registry: RegistryDep) -> RunPublic:
+    """Status, progress, simulated time, steps/s, ETA, attempts and error of a run."""
+    return run_public(_row(registry, run_id))
+
+
+@router.get("/{run_id}/summary", responses={200: {"content": {"text/csv": {}}}})
+def get_summary(run_id: RunId, registry: RegistryDep,
+                format: Literal["json", "csv"] = "json") -> Response:
+    """Per-interval measurements, their mean and uncertainty (completed intervals so far)."""
+    _row(registry, run_id)
+    try:
+        summary = load_summary(registry.run_dir(run_id))
+    except FileNotFoundError:
+        raise HTTPException(status.HTTP_409_CONFLICT, "the run has not written results yet") from None
+    if format == "csv":
+        return PlainTextResponse(to_csv(summary), media_type="text/csv")
+    return Response(to_json(summary), media_type="application/json")
+
+
+@router.get("/{run_id}/result", response_class=FileResponse,
+            responses={200: {"content": {"application/x-hdf5": {}}}})
+def get_result(run_id: RunId, registry: RegistryDep) -> FileResponse:
+    """The run's results.h5."""
+    _row(registry, run_id)
+    path = registry.run_dir(run_id) / RESULTS_NAME
+    if not path.exists():
+        raise HTTPException(status.HTTP_409_CONFLICT, "the run has not written results yet")
+    return FileResponse(path, media_type="application/x-hdf5", filename=f"{run_id}.h5")
+
+
+@router.post("/{run_id}/resume", response_model=RunPublic, dependencies=Mutating)
+def resume_run(run_id: RunId, registry: RegistryDep, settings: SettingsDep,
+               body: ResumeRequest | None = None) -> RunPublic:
+    """Continue a failed, cancelled or finished run from its checkpoint, optionally longer."""
+    row = _row(registry, run_id)
+    if JobStatus(row["status"]) not in RESUMABLE:
+        raise HTTPException(status.HTTP_409_CONFLICT, f"run is {row['status']}; only "
+                            "failed, cancelled or completed runs resume")
+    config = RunConfig.model_validate_json(row["config"])
+    if body is not None and body.duration is not None:
+        if body.duration < config.run.duration:
+            raise HTTPException(422, [{
+                "loc": ["body", "duration"], "type": "value_error",
+                "msg": f"duration {body.duration:g} s is shorter than the run's {config.run.duration:g} s"}])
+        try:
+            config = config.with_duration(body.duration)
+        except ValueError as err:
+            raise HTTPException(422, [{
+                "loc": ["body", "duration"], "type": "value_error", "msg": str(err)}]) from None
+        admit(config, settings)
+    check_queue(registry, settings, 1)
+    row = registry.resume(run_id, canonical_json(config), config.content_hash(), config.run.duration)
+    return run_public(row)
+
+
+@router.post("/{run_id}/cancel", response_model=RunPublic, dependencies=Mutating)
+def cancel_run(run_id: RunId, registry: RegistryDep) -> RunPublic:
+    """Cancel a queued run, or stop a running one at its next progress report."""
+    _row(registry, run_id)
+    return run_public(registry.cancel(run_id))

@@ -1,0 +1,88 @@
+"""/sweeps: one run per combination of varied fields, and the thesis-style table."""
+from __future__ import annotations
+
+from typing import Literal
+
+from fastapi import APIRouter, HTTPException, Response, status
+from fastapi.responses import PlainTextResponse
+
+from solver.config import canonical_json
+from solver.summary import to_json
+from storage.summary import load_summary
+from ...sweeps import expand, table_rows, to_csv, to_markdown
+from ..convert import admit, check_queue, run_public
+from ..deps import Mutating, RegistryDep, SettingsDep, SweepId
+from ..schemas import SweepCreate, SweepCreated, SweepPublic
+
+router = APIRouter(prefix="/sweeps", tags=["sweeps"])
+
+
+def _sweep(registry, sweep_id: str):
+    found = registry.sweep(sweep_id)
+    if found is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no sweep {sweep_id}")
+    return found
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, response_model=SweepCreated, dependencies=Mutating)
+def submit_sweep(body: SweepCreate, registry: RegistryDep, settings: SettingsDep) -> SweepCreated:
+    """Expand `vary` over `base` and queue one run per combination."""
+    n = 1
+    for values in body.vary.values():
+        n *= len(values)
+    if not body.vary or n == 0:
+        raise HTTPException(422, [{
+            "loc": ["body", "vary"], "type": "value_error", "msg": "vary needs at least one field with values"}])
+    if n > settings.max_sweep_runs:
+        raise HTTPException(422, [{
+            "loc": ["body", "vary"], "type": "value_error.limit",
+            "msg": f"{n} combinations exceed the cap of {settings.max_sweep_runs}"}])
+    try:
+        combos = expand(body.base, body.vary)
+    except ValueError as err:
+        raise HTTPException(422, [{
+            "loc": ["body", "vary"], "type": "value_error", "msg": str(err)}]) from None
+    for k, (_, config) in enumerate(combos):
+        admit(config, settings, ["vary", str(k)])
+    check_queue(registry, settings, len(combos))
+    members = []
+    for setting, config in combos:
+        row, _ = registry.submit(canonical_json(config), config.content_hash(), config.run.duration,
+                                 settings.max_attempts, body.force)
+        members.append((row["id"], setting))
+    spec = {"base": body.base.model_dump(mode="json"), "vary": body.vary}
+    return SweepCreated(id=registry.create_sweep(spec, members), runs=[m[0] for m in members])
+
+
+@router.get("/{sweep_id}", response_model=SweepPublic)
+def get_sweep(sweep_id: SweepId, registry: RegistryDep) -> SweepPublic:
+    """The sweep's runs, counts by status and overall progress."""
+    _, members = _sweep(registry, sweep_id)
+    runs = [run_public(row) for _, row in members]
+    counts: dict[str, int] = {}
+    for r in runs:
+        counts[r.status] = counts.get(r.status, 0) + 1
+    return SweepPublic(id=sweep_id, runs=runs, counts=counts,
+                       progress=sum(r.progress for r in runs) / max(len(runs), 1))
+
+
+@router.get("/{sweep_id}/table", responses={200: {"content": {"text/csv": {}, "text/markdown": {}}}})
+def get_table(sweep_id: SweepId, registry: RegistryDep,
+              format: Literal["json", "csv", "markdown"] = "json") -> Response:
+    """One row per setting: the thesis's six quantities as mean ± uncertainty and per interval."""
+    spec, members = _sweep(registry, sweep_id)
+    rows = []
+    for setting, run in members:
+        try:
+            summary = load_summary(registry.run_dir(run["id"]))
+        except FileNotFoundError:
+            summary = None
+        rows.append((setting, run, summary))
+    table = table_rows(rows)
+    varied = list(spec["vary"])
+    if format == "csv":
+        return PlainTextResponse(to_csv(table, varied), media_type="text/csv")
+    if format == "markdown":
+        return PlainTextResponse(to_markdown(table, varied), media_type="text/markdown")
+    return Response(to_json({"sweep": sweep_id, "vary": varied, "rows": table}),
+                    media_type="application/json")

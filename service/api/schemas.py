@@ -1,0 +1,82 @@
+"""Request and response bodies of the API."""
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from solver.config import RunConfig
+
+
+class Estimate(BaseModel):
+    steps: float = Field(description="upper bound of fixed steps (duration / dt)")
+    t_c: float = Field(description="binary contact time of two free disks [s]")
+    dt_over_tc: float
+    wall_seconds: float = Field(description="expected wall time on one core [s]")
+
+
+class RunCreated(BaseModel):
+    id: str
+    status: str
+    created: bool = Field(description="false when the same config was already known")
+    estimate: Estimate
+
+
+class RunPublic(BaseModel):
+    id: str
+    status: str
+    progress: float = Field(description="simulated time / duration, 0 to 1")
+    sim_time: float = Field(description="simulated time reached [s]")
+    duration: float = Field(description="simulated time asked for [s]")
+    steps_per_s: float | None
+    eta_s: float | None = Field(description="expected wall time to completion [s]")
+    attempts: int
+    max_attempts: int
+    error: str | None
+    config_hash: str
+    created_at: float
+    started_at: float | None
+    finished_at: float | None
+
+
+class RunsPublic(BaseModel):
+    data: list[RunPublic]
+    count: int
+
+
+class ResumeRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    duration: float | None = Field(None, gt=0, description="extend the run to this duration [s]")
+
+
+class SweepCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    base: RunConfig = Field(default_factory=RunConfig)
+    vary: dict[str, list[float | int | str | bool]] = Field(
+        description="dotted config fields and the values to take, e.g. {'drive.overburden': [2000, 40000]}")
+    force: bool = Field(False, description="recompute runs whose config is already known")
+
+
+class SweepCreated(BaseModel):
+    id: str
+    runs: list[str]
+
+
+class SweepPublic(BaseModel):
+    id: str
+    runs: list[RunPublic]
+    counts: dict[str, int]
+    progress: float = Field(description="mean progress of its runs, 0 to 1")
+
+
+class WorkerPublic(BaseModel):
+    owner: str
+    pid: int | None
+    run_id: str | None = Field(description="the run it is working on, if any")
+    seen_at: float
+
+
+class Health(BaseModel):
+    status: str
+    workers_alive: int
+    workers: list[WorkerPublic]
+    queue_depth: int
+    running: int

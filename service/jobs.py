@@ -1,0 +1,20 @@
+"""What a job is: its status values and the record the registry keeps of it."""
+from __future__ import annotations
+
+import enum
+
+
+class JobStatus(str, enum.Enum):
+    """Life of a run in the registry."""
+
+    queued = "queued"        #: waiting for a worker (also after its worker was lost)
+    running = "running"      #: leased to a worker, which heartbeats it
+    completed = "completed"  #: every interval done; results final
+    failed = "failed"        #: the solver reported a failure, or attempts ran out
+    cancelled = "cancelled"  #: stopped on request; resumable from its checkpoint
+
+
+#: statuses from which POST /runs/{id}/resume may start a run again
+RESUMABLE = {JobStatus.failed, JobStatus.cancelled, JobStatus.completed}
+#: statuses in which a run no longer changes by itself
+FINAL = {JobStatus.completed, JobStatus.failed, JobStatus.cancelled}

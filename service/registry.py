@@ -1,0 +1,274 @@
+"""The job registry and queue: one SQLite database (WAL) under the data directory.
+
+A job is a row with a status, attempts, a lease (owner, expiry), timestamps, progress and
+error. Claiming, heartbeating, finishing and reclaiming are each one transaction; nothing is
+deleted when a job is claimed. Every method opens its own short connection, so the registry
+can be shared by threads and processes alike.
+"""
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+
+from .jobs import JobStatus
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS runs (
+    id TEXT PRIMARY KEY,
+    config TEXT NOT NULL,
+    config_hash TEXT NOT NULL,
+    status TEXT NOT NULL,
+    attempts INTEGER NOT NULL DEFAULT 0,
+    max_attempts INTEGER NOT NULL,
+    lease_owner TEXT,
+    lease_expires_at REAL,
+    cancel_requested INTEGER NOT NULL DEFAULT 0,
+    created_at REAL NOT NULL,
+    updated_at REAL NOT NULL,
+    started_at REAL,
+    finished_at REAL,
+    duration REAL NOT NULL,
+    sim_time REAL NOT NULL DEFAULT 0,
+    steps_per_s REAL,
+    eta_s REAL,
+    error TEXT
+);
+CREATE INDEX IF NOT EXISTS runs_queue ON runs (status, created_at);
+CREATE INDEX IF NOT EXISTS runs_hash ON runs (config_hash);
+CREATE TABLE IF NOT EXISTS sweeps (
+    id TEXT PRIMARY KEY,
+    spec TEXT NOT NULL,
+    created_at REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS sweep_runs (
+    sweep_id TEXT NOT NULL,
+    position INTEGER NOT NULL,
+    run_id TEXT NOT NULL,
+    setting TEXT NOT NULL,
+    PRIMARY KEY (sweep_id, position)
+);
+CREATE TABLE IF NOT EXISTS workers (
+    owner TEXT PRIMARY KEY,
+    pid INTEGER,
+    seen_at REAL NOT NULL,
+    run_id TEXT
+);
+"""
+
+
+def new_id() -> str:
+    """An opaque id: 32 hex digits."""
+    return uuid.uuid4().hex
+
+
+class Registry:
+    """Runs, sweeps and workers in `<data>/registry.sqlite`."""
+
+    def __init__(self, data_dir: Path):
+        self.data_dir = Path(data_dir)
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.data_dir / "registry.sqlite"
+        with self._db() as db:
+            db.execute("PRAGMA journal_mode=WAL")
+            db.executescript(SCHEMA)
+
+    @contextmanager
+    def _db(self):
+        db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
+        db.row_factory = sqlite3.Row
+        db.execute("PRAGMA busy_timeout=30000")
+        db.execute("PRAGMA synchronous=NORMAL")
+        try:
+            yield db
+        finally:
+            db.close()
+
+    @contextmanager
+    def _transaction(self):
+        with self._db() as db:
+            db.execute("BEGIN IMMEDIATE")
+            try:
+                yield db
+            except BaseException:
+                db.execute("ROLLBACK")
+                raise
+            db.execute("COMMIT")
+
+    def run_dir(self, run_id: str) -> Path:
+        """Where a run's files live."""
+        return self.data_dir / "runs" / run_id
+
+    # --- runs ------------------------------------------------------------------------------
+    def submit(self, config_json: str, config_hash: str, duration: float, max_attempts: int,
+               force: bool = False, now: float | None = None) -> tuple[dict, bool]:
+        """Queue a run; with the same config already known (and not `force`) return that one.
+
+        Returns (row, created).
+        """
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            if not force:
+                row = db.execute("SELECT * FROM runs WHERE config_hash = ? ORDER BY created_at "
+                                 "LIMIT 1", (config_hash,)).fetchone()
+                if row is not None:
+                    return dict(row), False
+            run_id = new_id()
+            db.execute("INSERT INTO runs (id, config, config_hash, status, max_attempts, "
+                       "created_at, updated_at, duration) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                       (run_id, config_json, config_hash, JobStatus.queued.value, max_attempts,
+                        now, now, duration))
+            return dict(db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()), True
+
+    def get(self, run_id: str) -> dict | None:
+        with self._db() as db:
+            row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
+        return dict(row) if row else None
+
+    def list(self, status: str | None = None, limit: int = 1000, offset: int = 0) -> list[dict]:
+        query, args = "SELECT * FROM runs", []
+        if status:
+            query += " WHERE status = ?"
+            args.append(status)
+        query += " ORDER BY created_at, rowid LIMIT ? OFFSET ?"
+        with self._db() as db:
+            return [dict(r) for r in db.execute(query, (*args, limit, offset))]
+
+    def count(self, status: str) -> int:
+        with self._db() as db:
+            return db.execute("SELECT COUNT(*) FROM runs WHERE status = ?", (status,)).fetchone()[0]
+
+    def claim(self, owner: str, lease_s: float, now: float | None = None) -> dict | None:
+        """Lease the oldest queued run to `owner` (one transaction); None if none is queued."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            row = db.execute(
+                "UPDATE runs SET status = 'running', lease_owner = ?, lease_expires_at = ?, "
+                "attempts = attempts + 1, started_at = COALESCE(started_at, ?), updated_at = ? "
+                "WHERE id = (SELECT id FROM runs WHERE status = 'queued' "
+                "ORDER BY created_at, rowid LIMIT 1) RETURNING *",
+                (owner, now + lease_s, now, now)).fetchone()
+        return dict(row) if row else None
+
+    def heartbeat(self, run_id: str, owner: str, lease_s: float, sim_time: float,
+                  steps_per_s: float | None, eta_s: float | None,
+                  now: float | None = None) -> tuple[bool, bool]:
+        """Extend the lease and record progress. Returns (still ours, cancel requested)."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            row = db.execute(
+                "UPDATE runs SET lease_expires_at = ?, sim_time = ?, steps_per_s = ?, eta_s = ?, "
+                "updated_at = ? WHERE id = ? AND lease_owner = ? AND status = 'running' "
+                "RETURNING cancel_requested",
+                (now + lease_s, sim_time, steps_per_s, eta_s, now, run_id, owner)).fetchone()
+        if row is None:
+            return False, False
+        return True, bool(row[0])
+
+    def finish(self, run_id: str, owner: str, status: JobStatus, error: str | None = None,
+               sim_time: float | None = None, now: float | None = None) -> bool:
+        """Record the outcome and clear the lease together; False if the lease was lost."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            cur = db.execute(
+                "UPDATE runs SET status = ?, error = ?, lease_owner = NULL, lease_expires_at = NULL, "
+                "finished_at = ?, updated_at = ?, sim_time = COALESCE(?, sim_time), eta_s = NULL "
+                "WHERE id = ? AND lease_owner = ? AND status = 'running'",
+                (status.value, error, now, now, sim_time, run_id, owner))
+        return cur.rowcount == 1
+
+    def release(self, run_id: str, owner: str, now: float | None = None) -> bool:
+        """Give a run back to the queue without counting the attempt (graceful shutdown)."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            cur = db.execute(
+                "UPDATE runs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, "
+                "attempts = MAX(attempts - 1, 0), updated_at = ? "
+                "WHERE id = ? AND lease_owner = ? AND status = 'running'", (now, run_id, owner))
+        return cur.rowcount == 1
+
+    def reap(self, now: float | None = None) -> list[str]:
+        """Requeue runs whose lease expired, or fail them once their attempts are used up."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            failed = db.execute(
+                "UPDATE runs SET status = 'failed', error = 'abandoned: its worker was lost ' || "
+                "attempts || ' times (last ' || COALESCE(lease_owner, '?') || ')', "
+                "lease_owner = NULL, lease_expires_at = NULL, finished_at = ?, updated_at = ? "
+                "WHERE status = 'running' AND lease_expires_at < ? AND attempts >= max_attempts "
+                "RETURNING id", (now, now, now)).fetchall()
+            requeued = db.execute(
+                "UPDATE runs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, "
+                "updated_at = ? WHERE status = 'running' AND lease_expires_at < ? RETURNING id",
+                (now, now)).fetchall()
+        return [r[0] for r in failed + requeued]
+
+    def cancel(self, run_id: str, now: float | None = None) -> dict | None:
+        """Cancel a queued run now, or ask the worker of a running one to stop."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            db.execute("UPDATE runs SET status = 'cancelled', finished_at = ?, updated_at = ? "
+                       "WHERE id = ? AND status = 'queued'", (now, now, run_id))
+            db.execute("UPDATE runs SET cancel_requested = 1, updated_at = ? "
+                       "WHERE id = ? AND status = 'running'", (now, run_id))
+            row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
+        return dict(row) if row else None
+
+    def resume(self, run_id: str, config_json: str | None = None, config_hash: str | None = None,
+               duration: float | None = None, now: float | None = None) -> dict | None:
+        """Queue a failed, cancelled or completed run again (optionally with a new config)."""
+        now = time.time() if now is None else now
+        with self._transaction() as db:
+            db.execute(
+                "UPDATE runs SET status = 'queued', attempts = 0, error = NULL, cancel_requested = 0, "
+                "finished_at = NULL, updated_at = ?, config = COALESCE(?, config), "
+                "config_hash = COALESCE(?, config_hash), duration = COALESCE(?, duration) "
+                "WHERE id = ? AND status IN ('failed', 'cancelled', 'completed')",
+                (now, config_json, config_hash, duration, run_id))
+            row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
+        return dict(row) if row else None
+
+    # --- sweeps ----------------------------------------------------------------------------
+    def create_sweep(self, spec: dict, runs: list[tuple[str, dict]], now: float | None = None) -> str:
+        """A sweep over already submitted runs: [(run_id, varied values), ...] in order."""
+        now = time.time() if now is None else now
+        sweep_id = new_id()
+        with self._transaction() as db:
+            db.execute("INSERT INTO sweeps (id, spec, created_at) VALUES (?, ?, ?)",
+                       (sweep_id, json.dumps(spec), now))
+            db.executemany("INSERT INTO sweep_runs (sweep_id, position, run_id, setting) "
+                           "VALUES (?, ?, ?, ?)",
+                           [(sweep_id, k, rid, json.dumps(s)) for k, (rid, s) in enumerate(runs)])
+        return sweep_id
+
+    def sweep(self, sweep_id: str) -> tuple[dict, list[tuple[dict, dict]]] | None:
+        """(spec, [(varied values, run row), ...]) of a sweep, or None."""
+        with self._db() as db:
+            row = db.execute("SELECT * FROM sweeps WHERE id = ?", (sweep_id,)).fetchone()
+            if row is None:
+                return None
+            members = db.execute(
+                "SELECT sweep_runs.setting, runs.* FROM sweep_runs JOIN runs ON runs.id = run_id "
+                "WHERE sweep_id = ? ORDER BY position", (sweep_id,)).fetchall()
+        return json.loads(row["spec"]), [(json.loads(m["setting"]), dict(m)) for m in members]
+
+    # --- workers ---------------------------------------------------------------------------
+    def worker_seen(self, owner: str, pid: int, run_id: str | None, now: float | None = None) -> None:
+        now = time.time() if now is None else now
+        with self._db() as db:
+            db.execute("INSERT INTO workers (owner, pid, seen_at, run_id) VALUES (?, ?, ?, ?) "
+                       "ON CONFLICT(owner) DO UPDATE SET seen_at = excluded.seen_at, "
+                       "run_id = excluded.run_id, pid = excluded.pid", (owner, pid, now, run_id))
+
+    def worker_gone(self, owner: str) -> None:
+        with self._db() as db:
+            db.execute("DELETE FROM workers WHERE owner = ?", (owner,))
+
+    def workers_alive(self, within_s: float, now: float | None = None) -> list[dict]:
+        now = time.time() if now is None else now
+        with self._db() as db:
+            return [dict(r) for r in db.execute("SELECT * FROM workers WHERE seen_at >= ?",
+                                                 (now - within_s,))]

@@ -1,0 +1,70 @@
+"""`snoflo serve`: the API (uvicorn) and N worker processes on one data directory."""
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+from pathlib import Path
+
+import uvicorn
+
+from .settings import get_settings
+from .supervisor import WorkerPool
+
+
+def configure(**overrides) -> None:
+    """Put CLI options into the environment that Settings reads (workers inherit it)."""
+    for key, value in overrides.items():
+        if value is not None:
+            os.environ[f"SNOFLO_{key.upper()}"] = str(value)
+    get_settings.cache_clear()
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+class Service:
+    """API server plus worker pool; `start()` in the background or `serve_forever()`."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8000, workers: int | None = None):
+        settings = get_settings()
+        self.host, self.port = host, port
+        self.pool = WorkerPool(Path(settings.data_dir), workers or settings.workers)
+        from .api.main import create_app
+        self.server = uvicorn.Server(uvicorn.Config(create_app(), host=host, port=port,
+                                                    log_level="warning"))
+        self.thread: threading.Thread | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}"
+
+    def serve_forever(self) -> None:
+        """Run until SIGINT/SIGTERM (uvicorn's handlers), then stop the workers."""
+        self.pool.start()
+        try:
+            self.server.run()
+        finally:
+            self.pool.stop()
+
+    def start(self, timeout: float = 30.0) -> None:
+        """Start workers and the API in a background thread; wait until it accepts requests."""
+        self.pool.start()
+        self.thread = threading.Thread(target=self.server.run, name="snoflo-api", daemon=True)
+        self.thread.start()
+        deadline = time.time() + timeout
+        while not self.server.started:
+            if time.time() > deadline or not self.thread.is_alive():
+                self.stop()
+                raise RuntimeError(f"the API did not start on {self.url}")
+            time.sleep(0.05)
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        if self.thread is not None:
+            self.thread.join(timeout=10)
+        self.pool.stop()

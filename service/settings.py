@@ -1,0 +1,37 @@
+"""Service settings, from SNOFLO_* environment variables (or a .env file) with defaults."""
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Everything the API and the workers share. Times in seconds."""
+
+    model_config = SettingsConfigDict(env_prefix="SNOFLO_", env_file=".env", extra="ignore")
+
+    data_dir: Path = Field(Path("snoflo-data"), description="registry and run directories")
+    workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
+                         description="worker processes started by `snoflo serve`")
+    lease_seconds: float = Field(10.0, gt=0, description="a job's lease; a lost worker's job "
+                                                         "is reclaimed this long after its last heartbeat")
+    heartbeat_seconds: float = Field(1.0, gt=0, description="between progress reports")
+    poll_seconds: float = Field(0.2, gt=0, description="idle worker's wait between claims")
+    max_attempts: int = Field(3, ge=1, description="starts of one run before it is failed")
+    max_disks: int = Field(100_000, ge=1, description="largest scene accepted")
+    max_steps: float = Field(1e10, gt=0, description="largest duration / dt accepted")
+    max_duration: float = Field(1000.0, gt=0, description="longest simulated time accepted [s]")
+    max_queued: int = Field(10_000, ge=1, description="queued runs beyond which submits are refused")
+    max_sweep_runs: int = Field(1000, ge=1, description="largest sweep accepted")
+    max_request_bytes: int = Field(1_000_000, ge=1024, description="largest request body")
+    token: str | None = Field(None, description="bearer token required on mutating endpoints")
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """The process's settings (tests override this dependency)."""
+    return Settings()

@@ -1,0 +1,77 @@
+"""Starting and watching worker processes: a dead worker is replaced, its job reclaimed.
+
+Each worker is its own process (`python -m service.worker DATA`), never the API's: CPU-bound
+work stays off the server's event loop and thread pool. Numba threads x workers <= cores.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from .registry import Registry
+
+log = logging.getLogger("snoflo.supervisor")
+
+
+def worker_env(n_workers: int) -> dict:
+    """Environment of a worker: Numba threads so that workers x threads <= cores."""
+    env = dict(os.environ)
+    env["NUMBA_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // max(1, n_workers)))
+    return env
+
+
+class WorkerPool:
+    """N worker processes on one data directory, restarted when they die."""
+
+    def __init__(self, data_dir: Path, n_workers: int, check_seconds: float = 0.5):
+        self.data_dir = Path(data_dir)
+        self.n = n_workers
+        self.check_seconds = check_seconds
+        self.procs: list[subprocess.Popen] = []
+        self.restarts = 0
+        self._stop = threading.Event()
+        self._watch: threading.Thread | None = None
+
+    def _spawn(self) -> subprocess.Popen:
+        return subprocess.Popen([sys.executable, "-m", "service.worker", str(self.data_dir)],
+                                env=worker_env(self.n))
+
+    def start(self) -> None:
+        self.procs = [self._spawn() for _ in range(self.n)]
+        self._watch = threading.Thread(target=self._watch_loop, name="snoflo-supervisor", daemon=True)
+        self._watch.start()
+
+    def _watch_loop(self) -> None:
+        registry = Registry(self.data_dir)
+        while not self._stop.wait(self.check_seconds):
+            for k, proc in enumerate(self.procs):
+                if proc.poll() is not None and not self._stop.is_set():
+                    log.warning("worker pid %d exited with %s; starting another", proc.pid, proc.returncode)
+                    self.procs[k] = self._spawn()
+                    self.restarts += 1
+            registry.reap()
+
+    def pids(self) -> list[int]:
+        return [p.pid for p in self.procs]
+
+    def stop(self, timeout: float = 30.0) -> None:
+        """SIGTERM every worker (running jobs go back to the queue), SIGKILL stragglers."""
+        self._stop.set()
+        if self._watch is not None:
+            self._watch.join()
+        for proc in self.procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+        deadline = time.time() + timeout
+        for proc in self.procs:
+            try:
+                proc.wait(max(0.0, deadline - time.time()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()

@@ -1,0 +1,97 @@
+"""Sweeps: a base config and dotted fields to vary, expanded into one run per combination;
+and the thesis-style table of their results."""
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import itertools
+import math
+
+from solver.config import RunConfig
+from solver.summary import TABLE_COLUMNS, mean_and_error
+
+
+def set_dotted(data: dict, path: str, value) -> None:
+    """data['a']['b'] = value for path 'a.b'; the path must name a config field."""
+    *parents, leaf = path.split(".")
+    node = data
+    for key in parents:
+        if not isinstance(node.get(key), dict):
+            raise ValueError(f"vary: {path!r} is not a config field (no section {key!r})")
+        node = node[key]
+    if leaf not in node:
+        raise ValueError(f"vary: {path!r} is not a config field")
+    node[leaf] = value
+
+
+def expand(base: RunConfig, vary: dict[str, list]) -> list[tuple[dict, RunConfig]]:
+    """One (setting, config) per combination of the varied values, in row-major order."""
+    names = list(vary)
+    base_data = base.model_dump(mode="json")
+    out = []
+    for values in itertools.product(*(vary[n] for n in names)):
+        data = copy.deepcopy(base_data)
+        setting = dict(zip(names, values))
+        for name, value in setting.items():
+            set_dotted(data, name, value)
+        if "drive.shear_speed_d_per_s" in setting:
+            data["drive"]["shear_speed"] = None
+        if "drive.shear_speed" in setting:
+            data["drive"]["shear_speed_d_per_s"] = None
+        if "particles.k_unload" in setting:
+            data["particles"]["restitution"] = None
+        if "particles.restitution" in setting:
+            data["particles"]["k_unload"] = None
+        try:
+            out.append((setting, RunConfig.model_validate(data)))
+        except ValueError as err:
+            raise ValueError(f"vary: the combination {setting} is invalid: {err}") from None
+    return out
+
+
+def table_rows(members: list[tuple[dict, dict, dict | None]]) -> list[dict]:
+    """Rows of (setting, run row, summary or None): each quantity as mean, uncertainty, intervals."""
+    rows = []
+    for setting, run, summary in members:
+        row = {**setting, "run_id": run["id"], "status": run["status"]}
+        for q in TABLE_COLUMNS:
+            values = [iv[q] for iv in summary["intervals"]] if summary else []
+            mean, err = mean_and_error(values)
+            row[q] = {"mean": mean, "uncertainty": err, "intervals": values}
+        rows.append(row)
+    return rows
+
+
+def _num(x) -> str:
+    return "" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.6g}"
+
+
+def to_csv(rows: list[dict], varied: list[str]) -> str:
+    n = max((len(r[TABLE_COLUMNS[0]]["intervals"]) for r in rows), default=0)
+    head = [*varied, "run_id", "status"]
+    for q in TABLE_COLUMNS:
+        head += [f"{q}_mean", f"{q}_uncertainty", *(f"{q}_{k + 1}" for k in range(n))]
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(head)
+    for r in rows:
+        line = [r[v] for v in varied] + [r["run_id"], r["status"]]
+        for q in TABLE_COLUMNS:
+            iv = r[q]["intervals"] + [None] * (n - len(r[q]["intervals"]))
+            line += [_num(r[q]["mean"]), _num(r[q]["uncertainty"]), *(_num(x) for x in iv)]
+        w.writerow(line)
+    return buf.getvalue()
+
+
+def to_markdown(rows: list[dict], varied: list[str]) -> str:
+    head = [*varied, "status", *TABLE_COLUMNS]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [str(r[v]) for v in varied] + [r["status"]]
+        for q in TABLE_COLUMNS:
+            m, e = r[q]["mean"], r[q]["uncertainty"]
+            cells.append("" if not math.isfinite(m) else
+                         f"{m:.4g} ± {e:.2g}" if math.isfinite(e) else f"{m:.4g}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,115 @@
+"""A worker process: claims jobs from the registry and runs them, heartbeating the lease.
+
+The solver runs in this process (its kernels release the GIL) while a heartbeat thread
+extends the lease and reports progress. If the process dies (SIGKILL, segfault, out of
+memory) the heartbeats stop, the lease expires, and any worker's reaper puts the job back in
+the queue, to be resumed from its newest checkpoint. SIGTERM stops the worker gracefully: the
+running job goes back to the queue without using an attempt.
+
+    python -m service.worker DATA_DIR
+"""
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import socket
+import sys
+import threading
+import traceback
+import uuid
+from pathlib import Path
+
+from solver.failures import SolverFailure
+from .executor import Interrupted, Progress, config_from_row, execute
+from .jobs import JobStatus
+from .registry import Registry
+from .settings import Settings, get_settings
+
+log = logging.getLogger("snoflo.worker")
+
+
+class Worker:
+    """Claim, run, finish; `run_once` is one iteration, `run` repeats it."""
+
+    def __init__(self, registry: Registry, settings: Settings, owner: str | None = None):
+        self.registry = registry
+        self.settings = settings
+        self.owner = owner or f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:6]}"
+        self.stopping = threading.Event()
+
+    def run_once(self, now: float | None = None) -> bool:
+        """Reap expired leases, claim one job and run it. False when the queue was empty."""
+        self.registry.reap(now)
+        self.registry.worker_seen(self.owner, os.getpid(), None, now)
+        row = self.registry.claim(self.owner, self.settings.lease_seconds, now)
+        if row is None:
+            return False
+        self._execute(row)
+        return True
+
+    def run(self, burst: bool = False) -> None:
+        """Work until stopped (or, with `burst`, until the queue is empty)."""
+        try:
+            while not self.stopping.is_set():
+                if not self.run_once() and (burst or self.stopping.wait(self.settings.poll_seconds)):
+                    break
+        finally:
+            self.registry.worker_gone(self.owner)
+
+    def _execute(self, row: dict) -> None:
+        run_id = row["id"]
+        config = config_from_row(row)
+        progress = Progress(row["sim_time"], config.run.duration)
+        done = threading.Event()
+        beat = threading.Thread(target=self._heartbeat, args=(run_id, progress, done), daemon=True)
+        beat.start()
+        outcome, error = JobStatus.completed, None
+        try:
+            execute(config, self.registry.run_dir(run_id), progress.update)
+        except SolverFailure as failure:
+            outcome, error = JobStatus.failed, str(failure)
+        except Interrupted as stop:
+            outcome, error = (JobStatus.cancelled, "cancelled on request") if stop.reason == "cancel" else (None, stop.reason)
+        except Exception as err:  # a bug or an I/O error: recorded, never silent
+            log.exception("run %s crashed", run_id)
+            outcome, error = JobStatus.failed, f"internal error: {err!r}\n{traceback.format_exc(limit=5)}"
+        finally:
+            done.set()
+            beat.join()
+        sim_time = progress.snapshot()[0]
+        if outcome is None:
+            if error == "shutdown":
+                self.registry.release(run_id, self.owner)
+        else:
+            self.registry.finish(run_id, self.owner, outcome, error, sim_time)
+
+    def _heartbeat(self, run_id: str, progress: Progress, done: threading.Event) -> None:
+        while not done.wait(self.settings.heartbeat_seconds):
+            sim_time, rate, eta = progress.snapshot()
+            ours, cancel = self.registry.heartbeat(run_id, self.owner, self.settings.lease_seconds,
+                                                   sim_time, rate, eta)
+            self.registry.worker_seen(self.owner, os.getpid(), run_id)
+            if not ours:
+                progress.request_stop("lease lost")
+            elif cancel:
+                progress.request_stop("cancel")
+            elif self.stopping.is_set():
+                progress.request_stop("shutdown")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one worker process on DATA_DIR until SIGTERM or SIGINT."""
+    argv = sys.argv[1:] if argv is None else argv
+    logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s %(message)s")
+    settings = get_settings().model_copy(update={"data_dir": Path(argv[0])}) if argv else get_settings()
+    worker = Worker(Registry(settings.data_dir), settings)
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: worker.stopping.set())
+    log.info("worker %s on %s", worker.owner, settings.data_dir)
+    worker.run()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
