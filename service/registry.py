@@ -2,13 +2,14 @@
 
 A job is a row with a status, attempts, a lease (owner, expiry), timestamps, progress and
 error. Claiming, heartbeating, finishing and reclaiming are each one transaction; nothing is
-deleted when a job is claimed. Every method opens its own short connection, so the registry
-can be shared by threads and processes alike.
+deleted when a job is claimed. Each thread keeps its own connection, so one Registry can be
+shared by the API's threads; processes open their own.
 """
 from __future__ import annotations
 
 import json
 import sqlite3
+import threading
 import time
 import uuid
 from contextlib import contextmanager
@@ -72,20 +73,22 @@ class Registry:
         self.data_dir = Path(data_dir)
         self.data_dir.mkdir(parents=True, exist_ok=True)
         self.path = self.data_dir / "registry.sqlite"
+        self._local = threading.local()
         with self._db() as db:
             db.execute("PRAGMA journal_mode=WAL")
             db.executescript(SCHEMA)
 
     @contextmanager
     def _db(self):
-        db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
-        db.row_factory = sqlite3.Row
-        db.execute("PRAGMA busy_timeout=30000")
-        db.execute("PRAGMA synchronous=NORMAL")
-        try:
-            yield db
-        finally:
-            db.close()
+        db = getattr(self._local, "db", None)
+        if db is None:
+            db = sqlite3.connect(self.path, timeout=30, isolation_level=None,
+                                 check_same_thread=False)
+            db.row_factory = sqlite3.Row
+            db.execute("PRAGMA busy_timeout=30000")
+            db.execute("PRAGMA synchronous=NORMAL")
+            self._local.db = db
+        yield db
 
     @contextmanager
     def _transaction(self):

@@ -22,6 +22,8 @@ class Settings(BaseSettings):
     heartbeat_seconds: float = Field(1.0, gt=0, description="between progress reports")
     poll_seconds: float = Field(0.2, gt=0, description="idle worker's wait between claims")
     max_attempts: int = Field(3, ge=1, description="starts of one run before it is failed")
+    worker_nice: int = Field(19, ge=0, le=19, description="niceness of worker processes: the "
+                                                         "API answers first when cores are busy")
     max_disks: int = Field(100_000, ge=1, description="largest scene accepted")
     max_steps: float = Field(1e10, gt=0, description="largest duration / dt accepted")
     max_duration: float = Field(1000.0, gt=0, description="longest simulated time accepted [s]")

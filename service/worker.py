@@ -103,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s %(message)s")
     settings = get_settings().model_copy(update={"data_dir": Path(argv[0])}) if argv else get_settings()
+    os.nice(settings.worker_nice)
     worker = Worker(Registry(settings.data_dir), settings)
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: worker.stopping.set())

@@ -7,7 +7,7 @@ from fastapi.testclient import TestClient
 
 from service.api.main import create_app
 from service.registry import Registry
-from service.settings import Settings, get_settings
+from service.settings import Settings
 from service.worker import Worker
 
 SHORT = {"run": {"duration": 0.01, "interval": 0.005}}
@@ -21,8 +21,7 @@ def settings(tmp_path):
 
 @pytest.fixture
 def client(settings):
-    app = create_app()
-    app.dependency_overrides[get_settings] = lambda: settings
+    app = create_app(settings)
     with TestClient(app) as c:
         yield c
 
@@ -128,9 +127,7 @@ def test_bad_sweeps_are_422(client):
 
 
 def test_token_guards_mutating_endpoints(settings, tmp_path):
-    app = create_app()
-    guarded = settings.model_copy(update={"token": "s3cret"})
-    app.dependency_overrides[get_settings] = lambda: guarded
+    app = create_app(settings.model_copy(update={"token": "s3cret"}))
     with TestClient(app) as c:
         assert c.post("/runs", json=SHORT).status_code == 401
         assert c.post("/runs", json=SHORT, headers={"Authorization": "Bearer nope"}).status_code == 401

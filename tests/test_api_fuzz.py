@@ -11,11 +11,10 @@ from hypothesis import HealthCheck, given, settings as hyp_settings
 from hypothesis import strategies as st
 
 from service.api.main import create_app
-from service.settings import Settings, get_settings
+from service.settings import Settings
 
 _DATA = tempfile.mkdtemp(prefix="snoflo-fuzz-")
-APP = create_app()
-APP.dependency_overrides[get_settings] = lambda: Settings(data_dir=_DATA, max_queued=100_000)
+APP = create_app(Settings(data_dir=_DATA, max_queued=100_000))
 SCHEMA = schemathesis.openapi.from_asgi("/openapi.json", APP)
 OPERATIONS = {op.label: op for op in (r.ok() for r in SCHEMA.get_all_operations())}
 

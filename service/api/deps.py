@@ -1,4 +1,8 @@
-"""Dependencies of the routes: settings, registry, authorisation, run lookup."""
+"""Dependencies of the routes: settings, registry, authorisation, run lookup.
+
+They are coroutines on purpose: FastAPI would run plain functions in its thread pool, one
+hop per dependency per request, which dominates a status request's latency under load.
+"""
 from __future__ import annotations
 
 import secrets
@@ -10,7 +14,12 @@ from fastapi import Depends, Header, HTTPException, Path, status
 from ..registry import Registry
 from ..settings import Settings, get_settings
 
-SettingsDep = Annotated[Settings, Depends(get_settings)]
+async def current_settings() -> Settings:
+    """The app's settings (create_app(settings) overrides this dependency)."""
+    return get_settings()
+
+
+SettingsDep = Annotated[Settings, Depends(current_settings)]
 
 RUN_ID = r"^[0-9a-f]{32}$"
 RunId = Annotated[str, Path(pattern=RUN_ID, description="opaque run id (32 hex digits)")]
@@ -22,7 +31,7 @@ def _registry_for(data_dir: str) -> Registry:
     return Registry(data_dir)
 
 
-def get_registry(settings: SettingsDep) -> Registry:
+async def get_registry(settings: SettingsDep) -> Registry:
     """The registry under the settings' data directory."""
     return _registry_for(str(settings.data_dir))
 
@@ -30,7 +39,8 @@ def get_registry(settings: SettingsDep) -> Registry:
 RegistryDep = Annotated[Registry, Depends(get_registry)]
 
 
-def require_token(settings: SettingsDep, authorization: Annotated[str | None, Header()] = None) -> None:
+async def require_token(settings: SettingsDep,
+                        authorization: Annotated[str | None, Header()] = None) -> None:
     """With SNOFLO_TOKEN set, mutating endpoints need `Authorization: Bearer <token>`."""
     if settings.token is None:
         return

@@ -1,26 +1,29 @@
 """The FastAPI application: runs, sweeps, health; OpenAPI at /docs."""
 from __future__ import annotations
 
+import gc
+from contextlib import asynccontextmanager
+
 from fastapi import FastAPI
 from fastapi.responses import JSONResponse
 
 from storage.rundir import package_version
-from ..settings import get_settings
+from ..settings import Settings, get_settings
+from .deps import current_settings
 from .routes import health, runs, sweeps
 
 
 class BodyLimit:
     """ASGI middleware: 413 for request bodies above the settings' max_request_bytes."""
 
-    def __init__(self, app, fastapi_app: FastAPI):
+    def __init__(self, app, settings: Settings | None):
         self.app = app
-        self.fastapi_app = fastapi_app
+        self.settings = settings
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        settings_fn = self.fastapi_app.dependency_overrides.get(get_settings, get_settings)
-        limit = settings_fn().max_request_bytes
+        limit = (self.settings or get_settings()).max_request_bytes
         headers = dict(scope.get("headers") or [])
         declared = headers.get(b"content-length")
         if declared is not None and declared.isdigit() and int(declared) > limit:
@@ -50,14 +53,28 @@ def _too_large(limit: int) -> JSONResponse:
     return JSONResponse({"detail": f"request body exceeds {limit} bytes"}, status_code=413)
 
 
-def create_app() -> FastAPI:
-    app = FastAPI(title="SNOFLO", version=package_version(),
+@asynccontextmanager
+async def _lifespan(app: FastAPI):
+    # everything imported so far (numpy, h5py, pydantic models) lives as long as the server:
+    # moving it out of the collector's reach removes the long full collections that
+    # otherwise make the slowest 1 % of status requests several times slower
+    gc.collect()
+    gc.freeze()
+    yield
+    gc.unfreeze()
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The app; with `settings`, these instead of the environment's (tests, embedding)."""
+    app = FastAPI(lifespan=_lifespan, title="SNOFLO", version=package_version(),
                   description="Submit 2-D granular shear-flow runs and sweeps, follow them, "
                               "resume them, fetch S/N and M/S tables.")
     app.include_router(runs.router)
     app.include_router(sweeps.router)
     app.include_router(health.router)
-    app.add_middleware(BodyLimit, fastapi_app=app)
+    app.add_middleware(BodyLimit, settings=settings)
+    if settings is not None:
+        app.dependency_overrides[current_settings] = lambda: settings
     return app
 
 

@@ -47,8 +47,9 @@ def list_runs(registry: RegistryDep, status_: JobStatus | None = Query(None, ali
 
 
 @router.get("/{run_id}", response_model=RunPublic)
-def get_run(run_id: RunId, registry: RegistryDep) -> RunPublic:
+async def get_run(run_id: RunId, registry: RegistryDep) -> RunPublic:
     """Status, progress, simulated time, steps/s, ETA, attempts and error of a run."""
+    # an indexed SQLite read from the page cache (~50 us): cheaper on the loop than a thread hop
     return run_public(_row(registry, run_id))
 
 
