@@ -37,14 +37,14 @@ class SceneConfig(_Section):
 class ParticlesConfig(_Section):
     """The disks and their contact law."""
 
-    diameter: float = Field(0.001, gt=0.0, le=1.0, description="disk diameter d (D) [m]")
-    mass: float = Field(5e-7, gt=0.0, le=1e3, description="disk mass m (M) [kg]")
-    k_load: float = Field(45000.0, gt=0.0, le=1e12, description="loading stiffness K1 [N/m]")
+    diameter: float = Field(0.001, ge=1e-9, le=1.0, description="disk diameter d (D) [m]")
+    mass: float = Field(5e-7, ge=1e-18, le=1e3, description="disk mass m (M) [kg]")
+    k_load: float = Field(45000.0, ge=1e-6, le=1e12, description="loading stiffness K1 [N/m]")
     restitution: float | None = Field(
-        None, gt=0.0, le=1.0,
+        None, ge=0.01, le=1.0,
         description="binary-collision restitution e; sets K2 = K1 / e^2 (default 0.7) [-]")
     k_unload: float | None = Field(
-        None, gt=0.0, le=1e14,
+        None, ge=1e-6, le=1e14,
         description="unloading stiffness K2 >= K1, instead of restitution [N/m]")
 
     @model_validator(mode="after")
@@ -140,6 +140,9 @@ class RunConfig(_Section):
         if rn.interval > rn.duration:
             raise ValueError(f"run.interval = {rn.interval:g} s exceeds run.duration = {rn.duration:g} s")
         n = rn.duration / rn.interval
+        if not n <= MAX_BOUNDARIES:
+            raise ValueError(f"run.interval = {rn.interval:g} s gives more than {MAX_BOUNDARIES} "
+                             f"intervals in run.duration = {rn.duration:g} s")
         if abs(n - round(n)) > 1e-9 * n:
             raise ValueError(f"run.duration = {rn.duration:g} s is not a whole number of "
                              f"run.interval = {rn.interval:g} s")
@@ -153,6 +156,9 @@ class RunConfig(_Section):
                                  f"boundaries in run.duration = {rn.duration:g} s")
         if self.expected_steps > MAX_STEPS:
             raise ValueError(f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds {MAX_STEPS:.0e}")
+        if not self.contact_time > 0.0:
+            raise ValueError(f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
+                             "gives no resolvable contact time")
         limit = self.stability_limit
         if self.numerics.check_stability and self.dt_over_tc > limit:
             raise ValueError(

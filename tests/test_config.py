@@ -24,7 +24,8 @@ def test_alternative_spellings_give_the_same_run():
 
 
 @pytest.mark.parametrize("data, field, bound", [
-    ({"particles": {"diameter": -1}}, "particles.diameter", "greater than 0"),
+    ({"particles": {"diameter": -1}}, "particles.diameter", "greater than or equal to 1e-09"),
+    ({"particles": {"restitution": 5e-324}}, "particles.restitution", "greater than or equal to 0.01"),
     ({"scene": {"cols": 5}}, "scene.cols = 5 is wider than the cell", "scene.width = 4"),
     ({"scene": {"width": 2}}, "scene.width", "greater than or equal to 3"),
     ({"run": {"duration": 1.0, "interval": 0.3}}, "run.duration", "whole number"),
@@ -34,6 +35,8 @@ def test_alternative_spellings_give_the_same_run():
     ({"numerics": {"dt": 1e-3}, "run": {"duration": 1e4, "interval": 1e4}}, "numerics.dt", "stability limit"),
     ({"numerics": {"dt": 1e-12}, "run": {"duration": 100, "interval": 100}}, "steps", "exceeds"),
     ({"drive": {"pressure": 3}}, "drive.pressure", "Extra inputs are not permitted"),
+    ({"run": {"interval": 5e-324}}, "run.interval", "more than 1000000 intervals"),
+    ({"run": {"checkpoint_every": 1e-9}}, "run.checkpoint_every", "more than 1000000 boundaries"),
 ])
 def test_invalid_input_names_field_and_bound(data, field, bound):
     with pytest.raises(ValidationError) as err:

@@ -40,7 +40,8 @@ def submit_run(config: RunConfig, registry: RegistryDep, settings: SettingsDep, 
 
 @router.get("", response_model=RunsPublic)
 def list_runs(registry: RegistryDep, status_: JobStatus | None = Query(None, alias="status"),
-              limit: int = Query(1000, ge=1, le=10000), offset: int = Query(0, ge=0)) -> RunsPublic:
+              limit: int = Query(1000, ge=1, le=10000),
+              offset: int = Query(0, ge=0, le=10**9)) -> RunsPublic:
     """Runs in submission order, optionally of one status."""
     rows = registry.list(status_.value if status_ else None, limit, offset)
     return RunsPublic(data=[run_public(r) for r in rows], count=len(rows))
