@@ -24,7 +24,7 @@ def test_alternative_spellings_give_the_same_run():
 
 
 @pytest.mark.parametrize("data, field, bound", [
-    ({"particles": {"diameter": -1}}, "particles.diameter", "greater than or equal to 1e-09"),
+    ({"particles": {"diameter": -1}}, "particles.diameter", "greater than or equal to 0.000000001"),
     ({"particles": {"restitution": 5e-324}}, "particles.restitution", "greater than or equal to 0.01"),
     ({"scene": {"cols": 5}}, "scene.cols = 5 is wider than the cell", "scene.width = 4"),
     ({"scene": {"width": 2}}, "scene.width", "greater than or equal to 3"),
