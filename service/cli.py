@@ -206,7 +206,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ValidationError as err:
-        print(f"snoflo: invalid config:\n{err}", file=sys.stderr)
+        lines = [f"  {'.'.join(str(part) for part in e['loc']) or 'config'}: {e['msg']}"
+                 for e in err.errors()]
+        print("snoflo: invalid config:\n" + "\n".join(lines), file=sys.stderr)
         return 2
     except (ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"snoflo: {err}", file=sys.stderr)
