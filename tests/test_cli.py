@@ -47,7 +47,7 @@ def test_bad_config_exits_2_naming_the_field(tmp_path):
     bad.write_text('{"particles": {"mass": -1}}')
     result = snoflo("run", str(bad), "--out", str(tmp_path / "x"))
     assert result.returncode == 2
-    assert "particles.mass" in result.stderr and "greater than or equal to 1e-18" in result.stderr
+    assert "particles.mass: Input should be greater than or equal to 0.000000000000000001" in result.stderr
 
 
 def test_failed_run_exits_3(tmp_path):
