@@ -21,7 +21,10 @@ from .client import Client
 QUANTITIES = [("stress_ratio", "S/N"), ("flow_depth_d", "flow depth [d]"),
               ("contact_time_fraction", "contact time fraction"),
               ("multi_contact_time_fraction", "multi-contact time fraction"),
+              ("multi_overlap_time_fraction", "multi-contact, overlaps counted"),
               ("shear_fraction", "M/S")]
+#: the thesis column each of our quantities is compared with
+THESIS_COLUMN = {"multi_overlap_time_fraction": "multi_contact_time_fraction"}
 MODES = {
     "faithful": {"numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
                  "particles": {"k_unload": 45000 / 0.45}},
@@ -39,6 +42,7 @@ def thesis_table(name: str) -> list[dict]:
 
 def thesis_value(row: dict, q: str) -> tuple[float, float]:
     """Mean of the thesis's two half-second values and their standard error."""
+    q = THESIS_COLUMN.get(q, q)
     a, b = row.get(f"{q}_1"), row.get(f"{q}_2")
     if a is None:
         return math.nan, math.nan

@@ -20,15 +20,17 @@ E_OVERLAPS = 4    # pairs in overlap (force or not)
 E_DISSIPATED = 5  # energy dissipated in this evaluation [J]
 E_MAX_OVERLAP = 6  # largest overlap [m]
 E_MAX_PAIR = 7    # list index of the pair with the largest overlap
-N_EVAL = 8
+E_MULTI_OVERLAP = 8  # 1 if some disk overlaps two or more others (force or not)
+N_EVAL = 9
 
 
 @inlined
 def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch, out):
     """Fill `frc` (N, 2) [N] with the contact forces on the free disks and `out` (N_EVAL,).
 
-    `touch` (N + 2W,) int counts active contacts per disk (wall disks included). Pairs that are
-    apart now and were apart at the last evaluation are skipped: their history cannot change.
+    `touch` (2, N + 2W) int counts per disk (wall disks included) the active contacts (row 0)
+    and the overlapping pairs, force or not (row 1). Pairs that are apart now and were apart
+    at the last evaluation are skipped: their history cannot change.
     """
     n_free = pos.shape[0]
     n_wall = int(params[P_W])
@@ -44,13 +46,15 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
     for k in range(n_free):
         frc[k, 0] = 0.0
         frc[k, 1] = 0.0
-    for k in range(touch.shape[0]):
-        touch[k] = 0
+    for k in range(touch.shape[1]):
+        touch[0, k] = 0
+        touch[1, k] = 0
     fx_top = 0.0
     fy_top = 0.0
     n_active = 0
     n_overlap = 0
     multi = 0
+    multi_overlap = 0
     dissipated = 0.0
     max_overlap = 0.0
     max_pair = -1
@@ -84,6 +88,10 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
         dissipated += lost
         if s < d:
             n_overlap += 1
+            touch[1, i] += 1
+            touch[1, j] += 1
+            if touch[1, i] >= 2 or touch[1, j] >= 2:
+                multi_overlap = 1
             if d - s > max_overlap:
                 max_overlap = d - s
                 max_pair = p
@@ -101,9 +109,9 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
                 fy_top += fy
         if active:
             n_active += 1
-            touch[i] += 1
-            touch[j] += 1
-            if touch[i] >= 2 or touch[j] >= 2:
+            touch[0, i] += 1
+            touch[0, j] += 1
+            if touch[0, i] >= 2 or touch[0, j] >= 2:
                 multi = 1
     out[E_FX] = fx_top
     out[E_FY] = fy_top
@@ -113,6 +121,7 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
     out[E_DISSIPATED] = dissipated
     out[E_MAX_OVERLAP] = max_overlap
     out[E_MAX_PAIR] = max_pair
+    out[E_MULTI_OVERLAP] = multi_overlap
 
 
 @kernel

@@ -6,6 +6,7 @@ loop stops early, with a status code and `info`, when the run leaves the model's
 import math
 
 from .forces import (E_ACTIVE, E_DISSIPATED, E_FX, E_FY, E_MAX_OVERLAP, E_MAX_PAIR, E_MULTI,
+                     E_MULTI_OVERLAP,
                      E_OVERLAPS, N_EVAL)
 from .freeflight import image_safe_limit, time_to_contact
 from .integrate import jump, snoflo1988_forces, snoflo1988_move, verlet_step
@@ -16,7 +17,8 @@ from .layout import (C_PROFILE_T, C_T, FAIL_FLEW_OFF, FAIL_JUMP_OVERLAP, FAIL_LE
                      P_D, P_DT, P_FREE_FLIGHT, P_G, P_INTEGRATOR, P_OVERLAP_MAX, P_PROFILE_DT,
                      P_SKIN, P_U, P_VERLET_LIST, P_W, P_Y_CEILING, P_G_DISKS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
                      S_DISSIPATED, S_FX, S_FX_MULTI, S_FY, S_FY_MULTI, S_JUMPS, S_MAX_OVERLAP,
-                     S_MULTI, S_PROFILE_T, S_STEPS, S_TIME, S_WORK_IN, S_YTOP, T_VY, T_Y)
+                     S_MULTI, S_MULTI_OVERLAP, S_PROFILE_T, S_STEPS, S_TIME, S_WORK_IN, S_YTOP,
+                     T_VY, T_Y)
 from .neighbours import list_is_stale, rebuild_list
 
 
@@ -77,6 +79,8 @@ def _accumulate_step(sums, ev, h, y_top, work):
         sums[S_MULTI] += h
         sums[S_FX_MULTI] += ev[E_FX] * h
         sums[S_FY_MULTI] += ev[E_FY] * h
+    if ev[E_MULTI_OVERLAP] > 0:
+        sums[S_MULTI_OVERLAP] += h
     if ev[E_MAX_OVERLAP] > sums[S_MAX_OVERLAP]:
         sums[S_MAX_OVERLAP] = ev[E_MAX_OVERLAP]
 

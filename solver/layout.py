@@ -78,7 +78,8 @@ S_MAX_OVERLAP = 10  # largest overlap seen [m]
 S_STEPS = 11        # fixed steps taken
 S_JUMPS = 12        # free-flight jumps taken
 S_PROFILE_T = 13    # total weight of the profile samples [s]
-N_SUMS = 14
+S_MULTI_OVERLAP = 14  # time with some disk overlapping two or more others, force or not [s]
+N_SUMS = 15
 
 # --- profile sums per y bin: `profile[b, :]`, weighted by sample time --------------------
 Q_COUNT = 0   # disk count x dt [s]

@@ -6,14 +6,15 @@ import math
 import numpy as np
 
 from .forces import stored_elastic_energy
-from .layout import (P_D, P_K2, P_MASS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
-                     S_DISSIPATED, S_FX, S_FX_MULTI, S_FY, S_FY_MULTI, S_JUMPS,
-                     S_MAX_OVERLAP, S_MULTI, S_STEPS, S_TIME, S_WORK_IN, S_YTOP, P_BIN_H, P_L)
+from .layout import (P_BIN_H, P_D, P_L, P_MASS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
+                     S_DISSIPATED, S_FX, S_FX_MULTI, S_FY, S_FY_MULTI, S_JUMPS, S_MAX_OVERLAP,
+                     S_MULTI, S_MULTI_OVERLAP, S_STEPS, S_TIME, S_WORK_IN, S_YTOP)
 
 #: the scalar measurements of one interval, in output order
 MEASUREMENTS = (
     "stress_ratio", "multi_stress_ratio", "shear_fraction", "contact_time_fraction",
-    "multi_contact_time_fraction", "flow_depth_d", "energy_input", "energy_dissipated",
+    "multi_contact_time_fraction", "multi_overlap_time_fraction", "flow_depth_d",
+    "energy_input", "energy_dissipated",
     "kinetic_energy_change", "elastic_energy_change", "energy_residual", "max_overlap_d",
     "steps", "jumps",
 )
@@ -51,6 +52,8 @@ def interval_measurements(sums: np.ndarray, params: np.ndarray, d_kinetic: float
         "shear_fraction": _ratio(multi, stress) if math.isfinite(multi) else math.nan,
         "contact_time_fraction": sums[S_CONTACT] / t,
         "multi_contact_time_fraction": sums[S_MULTI] / t,
+        # the counting that reproduces the thesis's MULFRAC: overlaps count, force or not
+        "multi_overlap_time_fraction": sums[S_MULTI_OVERLAP] / t,
         "flow_depth_d": sums[S_YTOP] / t / params[P_D],
         "energy_input": work,
         "energy_dissipated": lost,

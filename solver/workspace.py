@@ -20,7 +20,7 @@ class Workspace(NamedTuple):
     """Temporaries; shapes: N free disks, W wall disks per row, P list capacity, C cells."""
 
     frc: np.ndarray         #: (N, 2) contact forces [N]
-    touch: np.ndarray       #: (N + 2W,) int64 active contacts per disk
+    touch: np.ndarray       #: (2, N + 2W) int64 active contacts, overlapping pairs per disk
     ev: np.ndarray          #: (N_EVAL,) what a force evaluation reports
     list_i: np.ndarray      #: (P,) int64 new list under construction
     list_j: np.ndarray      #: (P,) int64
@@ -45,7 +45,7 @@ def make_workspace(n_free: int, params: np.ndarray, capacity: int) -> Workspace:
     cells = max_cells(params)
     n_wall = int(params[P_W])
     return Workspace(
-        frc=np.zeros((n_free, 2)), touch=np.zeros(n_free + 2 * n_wall, dtype=np.int64),
+        frc=np.zeros((n_free, 2)), touch=np.zeros((2, n_free + 2 * n_wall), dtype=np.int64),
         ev=np.zeros(N_EVAL), list_i=np.zeros(capacity, dtype=np.int64),
         list_j=np.zeros(capacity, dtype=np.int64), list_hist=np.zeros((capacity, N_HIST)),
         cell_start=np.zeros(cells + 1, dtype=np.int64), cell_fill=np.zeros(cells, dtype=np.int64),

@@ -36,7 +36,7 @@ def test_forces_match_naive_reference(seed):
     hist = empty_history(len(pi))
     frc = np.zeros((32, 2))
     ev = np.zeros(N_EVAL)
-    evaluate_forces(pos, top, pi, pj, len(pi), hist, params, frc, np.zeros(48, dtype=np.int64), ev)
+    evaluate_forces(pos, top, pi, pj, len(pi), hist, params, frc, np.zeros((2, 48), dtype=np.int64), ev)
     ref, ref_top = naive_forces(pos, y_top, top[T_X], params[P_X_FLOOR], d, config.particles.k_load, 8)
     assert np.count_nonzero(np.abs(ref).sum(axis=1)) > 20
     np.testing.assert_allclose(frc, ref, rtol=1e-10, atol=1e-12)

@@ -73,3 +73,10 @@ def test_shifting_every_x_leaves_measurements_unchanged():
     assert base["steps"] > 1000 and base["contact_time_fraction"] > 0.5
     for name, value in base.items():
         assert moved[name] == pytest.approx(value, rel=1e-6, abs=1e-12), name
+
+
+def test_overlap_counting_of_multi_contacts_includes_the_force_counting(short_thesis):
+    for row in measurements(run_config(short_thesis)):
+        # every active contact is an overlap, so a multi-contact is a multi-overlap too
+        assert row["multi_overlap_time_fraction"] >= row["multi_contact_time_fraction"] > 0
+        assert row["multi_overlap_time_fraction"] <= 1.0
