@@ -100,6 +100,10 @@ class NumericsConfig(_Section):
     skin: float = Field(0.3, gt=0.0, le=0.45, description="Verlet-list skin [d]")
     overlap_limit: float = Field(0.1, gt=0.0, le=0.5,
                                  description="largest overlap treated as valid soft-disk contact [d]")
+    max_energy_created: float = Field(
+        0.5, gt=0.0, le=10.0,
+        description="energy an interval may gain beyond its input before the run is failed, "
+                    "as a fraction of that input (an unstable step creates energy) [-]")
     max_flow_depth: float | None = Field(
         None, gt=1.0, le=1e6, description="top-block height at which it has flown off, default 4 (rows + 1) [d]")
 

@@ -27,10 +27,22 @@ class SolverFailure(RuntimeError):
 
 def _dt_hint(config: RunConfig) -> str:
     ratio = config.dt_over_tc
+    if config.numerics.integrator == "snoflo1988" and ratio > 0.02:
+        return (f"dt/t_c = {ratio:.3g} is too large for the snoflo1988 integrator, which gains "
+                f"energy in every contact (first order in dt)")
     if ratio > 0.1:
         return f"dt/t_c = {ratio:.3g} is too large ({1 / ratio:.2g} steps per contact)"
     return (f"dt/t_c = {ratio:.3g} resolves contacts, so the load is too high for the "
             f"stiffness (overburden {config.drive.overburden:g} Pa, K1 = {config.particles.k_load:g} N/m)")
+
+
+def energy_failure(row: dict, config: RunConfig) -> SolverFailure:
+    """The failure of an interval whose energy balance shows energy created."""
+    created = -row["energy_residual"]
+    msg = (f"energy created: the interval {row['t_start']:.6g}-{row['t_end']:.6g} s gained "
+           f"{created:.3g} of its energy input beyond it (limit "
+           f"{config.numerics.max_energy_created:g}): {_dt_hint(config)}")
+    return SolverFailure("energy_created", msg, row["t_end"], created)
 
 
 def describe(code: int, info, config: RunConfig) -> SolverFailure:

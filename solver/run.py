@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from .config import RunConfig
-from .failures import describe
+from .failures import describe, energy_failure
 from .kernel import advance, prime
 from .layout import (C_T, FAIL_LIST_OVERFLOW, K_JUMPS, K_STEPS, N_INFO, OK,
                      S_PROFILE_T)
@@ -121,6 +121,8 @@ class Simulation:
         row.update(interval_measurements(s.sums, self.params, ke - rec.start_energy[0],
                                          el - rec.start_energy[1]))
         profiles = interval_profiles(s.profile, self.params, float(s.sums[S_PROFILE_T]))
+        if -row["energy_residual"] > self.config.numerics.max_energy_created:
+            raise energy_failure(row, self.config)
         out = {"measurements": row, "profiles": profiles}
         rec.intervals.append(out)
         s.sums[:] = 0.0
