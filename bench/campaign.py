@@ -38,6 +38,11 @@ SPEEDS = {
 
 def base(mode: str, duration: float, scene: dict | None = None) -> dict:
     b = {k: dict(v) for k, v in MODES[mode].items()}
+    if mode == "faithful":
+        # the 1988 integrator gains energy in enduring contacts (slow shearing, heavy load);
+        # the program had no such check, so the faithful mode lets the run go on and the
+        # energy residual reports what was created
+        b["numerics"]["max_energy_created"] = 10.0
     b["run"] = {"duration": duration, "interval": 0.5 if duration >= 1 else duration / 4}
     if scene:
         b["scene"] = scene
@@ -70,14 +75,17 @@ def run_sweeps(client: Client, named: list[tuple[str, dict]]) -> tuple[dict, flo
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="bench/results")
-    parser.add_argument("--skip-long", action="store_true", help="only the 54-run campaigns")
+    parser.add_argument("--skip-long", action="store_true",
+                        help="only the 54-run campaigns (kept results of the longer ones stay)")
     args = parser.parse_args(argv)
     port = free_port()
     data = tempfile.mkdtemp(prefix="snoflo-campaign-")
     server = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
                                "--workers", "2", "--data", data], env=dict(os.environ))
     client = Client(f"http://127.0.0.1:{port}", timeout=120)
-    doc = {"benchmark": "campaign"}
+    path = Path(args.out) / "campaign.json"
+    doc = json.loads(path.read_text()) if args.skip_long and path.exists() else {}
+    doc["benchmark"] = "campaign"
     try:
         while True:
             try:
@@ -114,7 +122,7 @@ def main(argv=None) -> None:
     doc["thesis_table1"] = thesis_table("thesis-table1")
     doc["thesis_table2"] = thesis_table("thesis-table2")
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    (Path(args.out) / "campaign.json").write_text(json.dumps(doc, indent=1))
+    path.write_text(json.dumps(doc, indent=1))
 
 
 if __name__ == "__main__":
