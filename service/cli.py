@@ -105,7 +105,8 @@ def _collision_options(p: argparse.ArgumentParser) -> None:
 def _cmd_serve(args) -> int:
     from .server import Service, configure
 
-    configure(data_dir=args.data, workers=args.workers)
+    configure(data_dir=args.data, workers=args.workers, executor=args.executor,
+              scheduler=args.scheduler)
     Service(args.host, args.port, args.workers).serve_forever()
     return 0
 
@@ -166,6 +167,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8000)
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--data", default=None, help="data directory (default: $SNOFLO_DATA_DIR or ./snoflo-data)")
+    p.add_argument("--executor", choices=["local", "dask"], default=None,
+                   help="local worker processes (default) or a Dask cluster")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT")
     p.set_defaults(func=_cmd_serve)
 
     p = sub.add_parser("worker", help="worker processes alone, on a data directory")

@@ -1,20 +1,28 @@
 """Executing one registry job: the solver in chunks, progress and cancellation through hooks.
 
-The same function runs under the local worker processes and (later) on other executors: it
-only needs the shared data directory.
+`run_leased` is the whole life of a claimed job — heartbeats, the run, the outcome — and the
+same function runs in the local worker processes and in Dask tasks: it needs only the
+registry and the run directories under the shared data directory.
 """
 from __future__ import annotations
 
 import json
+import logging
+import os
 import threading
 import time
+import traceback
 from pathlib import Path
 from typing import Callable
 
 from solver.config import RunConfig
+from solver.failures import SolverFailure
 from storage.checkpoint import checkpoint_paths
 from storage.rundir import read_config
 from storage.runner import resume_directory, run_to_directory
+from .jobs import JobStatus
+
+log = logging.getLogger("snoflo.executor")
 
 
 class Interrupted(Exception):
@@ -81,3 +89,55 @@ def execute(config: RunConfig, run_dir: Path, progress: Callable | None = None) 
 def config_from_row(row: dict) -> RunConfig:
     """The RunConfig a registry row was submitted with."""
     return RunConfig.model_validate(json.loads(row["config"]))
+
+
+def _heartbeat(registry, settings, owner: str, run_id: str, progress: Progress,
+               done: threading.Event, stopping: threading.Event) -> None:
+    while not done.wait(settings.heartbeat_seconds):
+        sim_time, rate, eta = progress.snapshot()
+        ours, cancel = registry.heartbeat(run_id, owner, settings.lease_seconds, sim_time, rate, eta)
+        registry.worker_seen(owner, os.getpid(), run_id)
+        if not ours:
+            progress.request_stop("lease lost")
+        elif cancel:
+            progress.request_stop("cancel")
+        elif stopping.is_set():
+            progress.request_stop("shutdown")
+
+
+def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Event) -> str:
+    """Run a job leased to `owner` to its end and record the outcome; returns the status.
+
+    A heartbeat thread extends the lease and reports progress; a cancel request, a lost
+    lease or `stopping` stop the run at its next progress report (its checkpoint stands).
+    A graceful stop gives the job back to the queue without using an attempt.
+    """
+    run_id = row["id"]
+    config = config_from_row(row)
+    progress = Progress(row["sim_time"], config.run.duration)
+    done = threading.Event()
+    beat = threading.Thread(target=_heartbeat, daemon=True,
+                            args=(registry, settings, owner, run_id, progress, done, stopping))
+    beat.start()
+    outcome, error = JobStatus.completed, None
+    try:
+        execute(config, registry.run_dir(run_id), progress.update)
+    except SolverFailure as failure:
+        outcome, error = JobStatus.failed, str(failure)
+    except Interrupted as stop:
+        if stop.reason == "cancel":
+            outcome, error = JobStatus.cancelled, "cancelled on request"
+        else:
+            outcome, error = None, stop.reason
+    except Exception as err:  # a bug or an I/O error: recorded, never silent
+        log.exception("run %s crashed", run_id)
+        outcome, error = JobStatus.failed, f"internal error: {err!r}\n{traceback.format_exc(limit=5)}"
+    finally:
+        done.set()
+        beat.join()
+    if outcome is None:
+        if error == "shutdown":
+            registry.release(run_id, owner)
+        return error
+    registry.finish(run_id, owner, outcome, error, progress.snapshot()[0])
+    return outcome.value

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import threading
 import time
@@ -33,7 +34,13 @@ class Service:
     def __init__(self, host: str = "127.0.0.1", port: int = 8000, workers: int | None = None):
         settings = get_settings()
         self.host, self.port = host, port
-        self.pool = WorkerPool(Path(settings.data_dir), workers or settings.workers)
+        if settings.executor == "dask":
+            if not settings.scheduler:
+                raise ValueError("--executor dask needs --scheduler tcp://HOST:PORT (or SNOFLO_SCHEDULER)")
+            from .dask_executor import DaskDispatcher
+            self.pool = DaskDispatcher(Path(settings.data_dir), settings.scheduler, settings)
+        else:
+            self.pool = WorkerPool(Path(settings.data_dir), workers or settings.workers)
         from .api.main import create_app
         self.server = uvicorn.Server(uvicorn.Config(create_app(), host=host, port=port,
                                                     log_level="warning"))
@@ -45,6 +52,10 @@ class Service:
 
     def serve_forever(self) -> None:
         """Run until SIGINT/SIGTERM (uvicorn's handlers), then stop the workers."""
+        # uvicorn re-raises the signal that stopped it once it has restored the previous
+        # handlers; with the default ones the process would die before stopping its workers
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: None)
         self.pool.start()
         try:
             self.server.run()

@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -31,6 +32,9 @@ class Settings(BaseSettings):
     max_sweep_runs: int = Field(1000, ge=1, description="largest sweep accepted")
     max_request_bytes: int = Field(1_000_000, ge=1024, description="largest request body")
     token: str | None = Field(None, description="bearer token required on mutating endpoints")
+    executor: Literal["local", "dask"] = Field("local", description="local worker processes, "
+                                                                   "or a dask.distributed cluster")
+    scheduler: str | None = Field(None, description="Dask scheduler address, tcp://HOST:PORT")
 
 
 @lru_cache

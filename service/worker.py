@@ -16,13 +16,10 @@ import signal
 import socket
 import sys
 import threading
-import traceback
 import uuid
 from pathlib import Path
 
-from solver.failures import SolverFailure
-from .executor import Interrupted, Progress, config_from_row, execute
-from .jobs import JobStatus
+from .executor import run_leased
 from .registry import Registry
 from .settings import Settings, get_settings
 
@@ -58,44 +55,7 @@ class Worker:
             self.registry.worker_gone(self.owner)
 
     def _execute(self, row: dict) -> None:
-        run_id = row["id"]
-        config = config_from_row(row)
-        progress = Progress(row["sim_time"], config.run.duration)
-        done = threading.Event()
-        beat = threading.Thread(target=self._heartbeat, args=(run_id, progress, done), daemon=True)
-        beat.start()
-        outcome, error = JobStatus.completed, None
-        try:
-            execute(config, self.registry.run_dir(run_id), progress.update)
-        except SolverFailure as failure:
-            outcome, error = JobStatus.failed, str(failure)
-        except Interrupted as stop:
-            outcome, error = (JobStatus.cancelled, "cancelled on request") if stop.reason == "cancel" else (None, stop.reason)
-        except Exception as err:  # a bug or an I/O error: recorded, never silent
-            log.exception("run %s crashed", run_id)
-            outcome, error = JobStatus.failed, f"internal error: {err!r}\n{traceback.format_exc(limit=5)}"
-        finally:
-            done.set()
-            beat.join()
-        sim_time = progress.snapshot()[0]
-        if outcome is None:
-            if error == "shutdown":
-                self.registry.release(run_id, self.owner)
-        else:
-            self.registry.finish(run_id, self.owner, outcome, error, sim_time)
-
-    def _heartbeat(self, run_id: str, progress: Progress, done: threading.Event) -> None:
-        while not done.wait(self.settings.heartbeat_seconds):
-            sim_time, rate, eta = progress.snapshot()
-            ours, cancel = self.registry.heartbeat(run_id, self.owner, self.settings.lease_seconds,
-                                                   sim_time, rate, eta)
-            self.registry.worker_seen(self.owner, os.getpid(), run_id)
-            if not ours:
-                progress.request_stop("lease lost")
-            elif cancel:
-                progress.request_stop("cancel")
-            elif self.stopping.is_set():
-                progress.request_stop("shutdown")
+        run_leased(self.registry, self.settings, self.owner, row, self.stopping)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,5 @@
-"""End to end: a real `snoflo serve` on 127.0.0.1 with real worker processes."""
+"""End to end: a real `snoflo serve` on 127.0.0.1 with real worker processes — local ones,
+and again with the Dask executor on a real distributed.LocalCluster (two worker processes)."""
 import json
 import os
 import signal
@@ -20,13 +21,14 @@ from storage.runner import run_to_directory
 class Server:
     """`snoflo serve` in a subprocess, with short leases so that lost workers show quickly."""
 
-    def __init__(self, data_dir, workers=2):
+    def __init__(self, data_dir, workers=2, scheduler=None):
         self.data_dir = data_dir
         self.port = free_port()
         env = {**os.environ, "SNOFLO_LEASE_SECONDS": "2", "SNOFLO_HEARTBEAT_SECONDS": "0.2"}
+        extra = ["--executor", "dask", "--scheduler", scheduler] if scheduler else []
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "service.cli", "serve", "--port", str(self.port),
-             "--workers", str(workers), "--data", str(data_dir)], env=env)
+             "--workers", str(workers), "--data", str(data_dir), *extra], env=env)
         self.client = Client(f"http://127.0.0.1:{self.port}")
         deadline = time.time() + 60
         while True:
@@ -55,9 +57,22 @@ class Server:
             self.proc.wait(timeout=60)
 
 
-@pytest.fixture
-def server(tmp_path):
-    s = Server(tmp_path / "data")
+@pytest.fixture(scope="module")
+def dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+    yield cluster
+    cluster.close()
+
+
+@pytest.fixture(params=["local", "dask"])
+def server(request, tmp_path):
+    scheduler = None
+    if request.param == "dask":
+        scheduler = request.getfixturevalue("dask_cluster").scheduler_address
+    s = Server(tmp_path / "data", scheduler=scheduler)
+    s.executor = request.param
     yield s
     s.stop()
 
@@ -104,9 +119,14 @@ def test_sigkill_of_a_worker_mid_run_still_ends_bit_identical(server, tmp_path):
             break
         assert time.time() < deadline and run["status"] != "completed", run
         time.sleep(0.05)
+    killed_at = time.time()
     os.kill(owners[0]["pid"], signal.SIGKILL)
     final = server.wait(rid)
-    assert final["status"] == "completed" and final["attempts"] == 2
+    # locally the lease expires and the queue hands the run out again; on Dask the
+    # scheduler reruns the task on another worker under the same lease
+    assert final["status"] == "completed"
+    assert final["attempts"] == (2 if server.executor == "local" else 1)
+    print(f"{server.executor}: recovered and finished {time.time() - killed_at:.1f} s after the kill")
     assert_same(server.data_dir / "runs" / rid, undisturbed(cfg, tmp_path, "ref"))
 
 
@@ -130,6 +150,21 @@ def test_restart_with_jobs_queued_and_running_loses_none(tmp_path):
     for rid, cfg, k in zip(ids, configs, range(4)):
         if k in (0, 1):  # the two that were running when the server stopped
             assert_same(data / "runs" / rid, undisturbed(cfg, tmp_path, f"ref{k}"))
+
+
+def test_cancel_then_resume_completes(server, tmp_path):
+    cfg = config(duration=2.0)
+    rid = server.client.post("/runs", json.loads(cfg.model_dump_json()))["id"]
+    deadline = time.time() + 60
+    while server.client.get(f"/runs/{rid}")["sim_time"] < 0.3:
+        assert time.time() < deadline
+        time.sleep(0.05)
+    server.client.post(f"/runs/{rid}/cancel")
+    cancelled = server.wait(rid)
+    assert cancelled["status"] == "cancelled" and cancelled["sim_time"] < 2.0
+    server.client.post(f"/runs/{rid}/resume")
+    assert server.wait(rid)["status"] == "completed"
+    assert_same(server.data_dir / "runs" / rid, undisturbed(cfg, tmp_path, "ref"))
 
 
 def test_sweep_gives_its_table(server):
