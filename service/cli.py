@@ -137,6 +137,13 @@ def _cmd_demo(args) -> int:
                     args.duration, args.mode)
 
 
+def _cmd_warmup(args) -> int:
+    from solver.warmup import warm_up
+
+    print(f"kernels ready in {warm_up():.1f} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="snoflo", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -185,6 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=["faithful", "modern"], default="faithful",
                    help="the thesis program's law and integrator, or the documented defaults")
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("warmup", help="compile every kernel into Numba's cache")
+    p.set_defaults(func=_cmd_warmup)
 
     p = sub.add_parser("collide", help="the isolated head-on collision")
     _collision_options(p)

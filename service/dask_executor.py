@@ -84,7 +84,8 @@ class DaskDispatcher:
             self.inflight[row["id"]] = (future, owner)
 
     def _loop(self) -> None:
-        while not self._stop.wait(self.settings.poll_seconds):
+        # a short round: a finished task's worker should not wait long for the next run
+        while not self._stop.wait(min(self.settings.poll_seconds, 0.05)):
             try:
                 self.registry.reap()
                 self._announce_workers()

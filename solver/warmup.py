@@ -1,0 +1,22 @@
+"""Compile (or load from Numba's cache) every kernel a run can need, before the first run."""
+from __future__ import annotations
+
+import time
+
+from .collision import collide
+from .config import RunConfig
+from .run import run_config
+
+
+def warm_up() -> float:
+    """Run a few steps in every integrator x law x search; returns the wall time [s]."""
+    started = time.perf_counter()
+    for integrator in ("verlet", "snoflo1988"):
+        for law in ("walton_braun", "snoflo1988"):
+            for search in ("all_pairs", "cell_list"):
+                run_config(RunConfig.model_validate({
+                    "numerics": {"integrator": integrator, "contact_law": law,
+                                 "neighbour_search": search},
+                    "run": {"duration": 2e-5, "interval": 1e-5}}))
+            collide(45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0, integrator, law)
+    return time.perf_counter() - started
