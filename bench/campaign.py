@@ -16,17 +16,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import signal
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 from service.client import Client
 from service.demo import MODES, thesis_table
-from service.server import free_port
+from .serving import serving
 
 TABLE1_P = [2000, 4905, 7357, 9810, 12262, 15000, 17167, 19620, 25000, 30000, 35000, 40000]
 SPEEDS = {
@@ -78,25 +73,13 @@ def main(argv=None) -> None:
     parser.add_argument("--skip-long", action="store_true",
                         help="only the 54-run campaigns (kept results of the longer ones stay)")
     args = parser.parse_args(argv)
-    port = free_port()
-    data = tempfile.mkdtemp(prefix="snoflo-campaign-")
-    server = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
-                               "--workers", "2", "--data", data], env=dict(os.environ))
-    client = Client(f"http://127.0.0.1:{port}", timeout=120)
     path = Path(args.out) / "campaign.json"
     doc = json.loads(path.read_text()) if args.skip_long and path.exists() else {}
     doc["benchmark"] = "campaign"
-    try:
-        while True:
-            try:
-                if client.get("/health")["workers_alive"] == 2:
-                    break
-            except OSError:
-                time.sleep(0.1)
-        warm = [("warm", {"base": base(m, 0.004), "vary": {"drive.overburden": [2000, 40000]}})
-                for m in MODES]
-        for item in warm:
-            run_sweeps(client, [item])
+    with serving() as client:
+        for mode in MODES:
+            run_sweeps(client, [("warm", {"base": base(mode, 0.004),
+                                          "vary": {"drive.overburden": [2000, 40000]}})])
         for mode in ("faithful", "modern"):
             tables, wall = run_sweeps(client, sweeps(mode))
             n = sum(len(t["rows"]) for t in tables.values())
@@ -116,9 +99,6 @@ def main(argv=None) -> None:
                 cells[label] = {"duration_s": duration, "wall_s": wall, **tables}
                 print(f"{label}: {wall:.1f} s", flush=True)
             doc["larger_cells"] = cells
-    finally:
-        server.send_signal(signal.SIGTERM)
-        server.wait(120)
     doc["thesis_table1"] = thesis_table("thesis-table1")
     doc["thesis_table2"] = thesis_table("thesis-table2")
     Path(args.out).mkdir(parents=True, exist_ok=True)

@@ -14,52 +14,26 @@ import argparse
 import json
 import os
 import signal
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from service.client import Client
-from service.server import free_port
+from .serving import serving, wait_runs
 
 ENV = {"SNOFLO_LEASE_SECONDS": "2", "SNOFLO_HEARTBEAT_SECONDS": "0.2"}
-
-
-def start(scheduler: str | None) -> tuple[subprocess.Popen, Client]:
-    port = free_port()
-    extra = ["--executor", "dask", "--scheduler", scheduler] if scheduler else []
-    proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
-                             "--workers", "2", "--data", tempfile.mkdtemp(), *extra],
-                            env={**os.environ, **ENV})
-    client = Client(f"http://127.0.0.1:{port}")
-    while True:
-        try:
-            if client.get("/health")["workers_alive"] >= 2:
-                return proc, client
-        except OSError:
-            time.sleep(0.1)
-
-
-def wait(client: Client, ids: list[str]) -> None:
-    while True:
-        runs = {r["id"]: r["status"] for r in client.get("/runs")["data"]}
-        if all(runs.get(i) in ("completed", "failed", "cancelled") for i in ids):
-            return
-        time.sleep(0.05)
 
 
 def sweep(client: Client) -> float:
     warm = client.post("/sweeps", {"base": {"run": {"duration": 0.002, "interval": 0.001}},
                                    "vary": {"drive.overburden": [2000, 3000]}})
-    wait(client, warm["runs"])
+    wait_runs(client, warm["runs"])
     body = {"base": {"run": {"duration": 0.25, "interval": 0.125}},
             "vary": {"drive.overburden": [float(p) for p in np.linspace(2000, 40000, 40)]}}
     started = time.perf_counter()
     ids = client.post("/sweeps", body)["runs"]
-    wait(client, ids)
+    wait_runs(client, ids)
     return time.perf_counter() - started
 
 
@@ -94,20 +68,12 @@ def main(argv=None) -> None:
     import distributed
 
     doc = {"benchmark": "executors"}
-    proc, client = start(None)
-    try:
+    with serving(env=ENV) as client:
         doc["local"] = {"sweep_40_runs_s": sweep(client), "recovery": recovery(client)}
-    finally:
-        proc.send_signal(signal.SIGTERM)
-        proc.wait(60)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"}) as cluster:
-        proc, client = start(cluster.scheduler_address)
-        try:
+        with serving(scheduler=cluster.scheduler_address, env=ENV) as client:
             doc["dask"] = {"sweep_40_runs_s": sweep(client), "recovery": recovery(client)}
-        finally:
-            proc.send_signal(signal.SIGTERM)
-            proc.wait(60)
     doc["dask_over_local_throughput"] = doc["local"]["sweep_40_runs_s"] / doc["dask"]["sweep_40_runs_s"]
     print(json.dumps(doc, indent=2))
     Path(args.out).mkdir(parents=True, exist_ok=True)

@@ -12,30 +12,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import shutil
-import signal
 import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 from service.client import Client
 from service.demo import sweep_request, thesis_table
-from service.server import free_port
-
-
-def wait_all(client: Client, ids: list[str], timeout: float = 600) -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        runs = client.get("/runs")["data"]
-        done = {r["id"] for r in runs if r["status"] in ("completed", "failed", "cancelled")}
-        if set(ids) <= done:
-            return
-        time.sleep(0.05)
-    raise TimeoutError("runs did not finish")
+from .serving import serving, wait_runs
 
 
 def _ms(text: str) -> float:
@@ -58,7 +43,7 @@ def status_latency(client: Client, clients: int = 50, seconds: int = 10) -> dict
     running = client.get("/health")["running"]
     for rid in long_runs:
         client.post(f"/runs/{rid}/cancel")
-    wait_all(client, long_runs)
+    wait_runs(client, long_runs)
     pct = dict(re.findall(r"^\s+(\d+)%\s+(\S+)", out, re.M))
     return {"tool": "wrk -t2 -c%d" % clients, "seconds": seconds,
             "requests_per_s": float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1)),
@@ -70,7 +55,7 @@ def table1_sweep(client: Client) -> dict:
     request = sweep_request("faithful", 1.0, [t["overburden_pa"] for t in thesis_table("thesis-table1")])
     started = time.perf_counter()
     sweep = client.post("/sweeps", request)
-    wait_all(client, sweep["runs"])
+    wait_runs(client, sweep["runs"])
     wall = time.perf_counter() - started
     runs = client.get(f"/sweeps/{sweep['id']}")["runs"]
     return {"runs": len(runs), "wall_s": wall, "statuses": sorted({r["status"] for r in runs}),
@@ -81,25 +66,11 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="bench/results")
     args = parser.parse_args(argv)
-    port = free_port()
-    data = tempfile.mkdtemp(prefix="snoflo-bench-")
-    server = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
-                               "--workers", "2", "--data", data], env=dict(os.environ))
-    client = Client(f"http://127.0.0.1:{port}")
-    try:
-        while True:
-            try:
-                if client.get("/health")["workers_alive"] == 2:
-                    break
-            except OSError:
-                time.sleep(0.1)
+    with serving() as client:
         warm = client.post("/sweeps", sweep_request("faithful", 0.002, [2000, 40000]))
-        wait_all(client, warm["runs"])  # both workers have their kernels loaded
+        wait_runs(client, warm["runs"])  # both workers have their kernels loaded
         doc = {"benchmark": "service", "table1_sweep": table1_sweep(client),
                "status_latency": status_latency(client)}
-    finally:
-        server.send_signal(signal.SIGTERM)
-        server.wait(60)
     print(json.dumps(doc, indent=2))
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "service.json").write_text(json.dumps(doc, indent=2))

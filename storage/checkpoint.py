@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
-import uuid
 import warnings
 from pathlib import Path
 from typing import NamedTuple
@@ -27,7 +25,7 @@ import numpy as np
 from solver.measure import PROFILES
 from solver.run import RunRecord
 from solver.state import SolverState
-from .results import fsync_dir
+from .atomic import atomic_path
 
 FORMAT = "snoflo-checkpoint-1"
 KEEP = 2
@@ -102,25 +100,13 @@ class CheckpointWriter:
         attrs = {"format": FORMAT, "seq": self.seq, "time": float(state.clock[0]),
                  "record": _record_json(record), **meta}
         final = self.dir / f"ckpt-{self.seq:08d}.h5"
-        tmp = self.dir / f".ckpt-{self.seq:08d}.{uuid.uuid4().hex}.partial"
-        try:
-            with h5py.File(tmp, "w", libver="latest") as f:
-                for group, data in (("state", arrays), ("profiles", profiles)):
-                    g = f.create_group(group)
-                    for name, a in data.items():
-                        g.create_dataset(name, data=a)
-                f.attrs["meta"] = json.dumps(attrs, sort_keys=True)
-                f.attrs["checksum"] = _checksum(arrays, profiles, attrs)
-            fd = os.open(tmp, os.O_RDONLY)
-            try:
-                os.fsync(fd)
-            finally:
-                os.close(fd)
-            os.replace(tmp, final)
-            fsync_dir(self.dir)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        with atomic_path(final) as tmp, h5py.File(tmp, "w", libver="latest") as f:
+            for group, data in (("state", arrays), ("profiles", profiles)):
+                g = f.create_group(group)
+                for name, a in data.items():
+                    g.create_dataset(name, data=a)
+            f.attrs["meta"] = json.dumps(attrs, sort_keys=True)
+            f.attrs["checksum"] = _checksum(arrays, profiles, attrs)
         self.kept.append(final)
         while len(self.kept) > KEEP:
             self.kept.pop(0).unlink(missing_ok=True)

@@ -11,34 +11,22 @@ never sees a half-written file and a crash leaves the last complete version.
 from __future__ import annotations
 
 import json
-import os
-import uuid
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from solver.measure import MEASUREMENTS, PROFILES
+from .atomic import atomic_path
 
 RESULTS_NAME = "results.h5"
 INTERVAL_COLUMNS = ("t_start", "t_end", *MEASUREMENTS)
 
 
-def fsync_dir(path: Path) -> None:
-    """Make a rename inside `path` durable."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
 def write_results(run_dir: Path, meta: dict, intervals: list[dict], profiles: list[dict]) -> Path:
     """Write results.h5 atomically: temporary file, fsync, rename, fsync of the directory."""
-    run_dir = Path(run_dir)
-    final = run_dir / RESULTS_NAME
-    tmp = run_dir / f".{RESULTS_NAME}.{uuid.uuid4().hex}.partial"
-    try:
+    final = Path(run_dir) / RESULTS_NAME
+    with atomic_path(final) as tmp:
         with h5py.File(tmp, "w") as f:
             for key, value in meta.items():
                 f.attrs[key] = value if not isinstance(value, (dict, list)) else json.dumps(value)
@@ -51,13 +39,6 @@ def write_results(run_dir: Path, meta: dict, intervals: list[dict], profiles: li
                 p.create_dataset("y_d", data=profiles[0]["y_d"])
                 for name in PROFILES:
                     p.create_dataset(name, data=np.array([pr[name] for pr in profiles]))
-            f.flush()
-            os.fsync(f.id.get_vfd_handle())
-        os.replace(tmp, final)
-        fsync_dir(run_dir)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return final
 
 

@@ -2,13 +2,11 @@
 from __future__ import annotations
 
 import json
-import os
-import uuid
 from importlib import metadata
 from pathlib import Path
 
 from solver.config import RunConfig
-from .results import fsync_dir
+from .atomic import atomic_path
 
 CONFIG_NAME = "config.json"
 
@@ -23,13 +21,8 @@ def package_version() -> str:
 
 def write_json_atomic(path: Path, data: dict) -> None:
     """Write JSON via a temporary file, fsync and rename."""
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.partial")
-    with open(tmp, "w") as f:
-        json.dump(data, f, indent=2, sort_keys=True)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    fsync_dir(path.parent)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=True))
 
 
 def write_config(run_dir: Path, config: RunConfig) -> None:

@@ -17,14 +17,12 @@ its checkpoint had.
 from __future__ import annotations
 
 import getpass
-import os
-import uuid
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from .results import fsync_dir
+from .atomic import atomic_path
 
 TRAJECTORY_NAME = "trajectory.h5"
 _GROUPS = ("particles/disks/box/edges", "particles/disks/position", "particles/disks/velocity",
@@ -62,8 +60,7 @@ def _rebuild(path: Path, n_free: int, version: str, frames: int) -> None:
     A writer killed in SWMR mode leaves the file flagged as open; SWMR readers still read it,
     so the committed frames are copied into a fresh file that replaces it atomically.
     """
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.partial")
-    try:
+    with atomic_path(path) as tmp:
         _create(tmp, n_free, version)
         with h5py.File(path, "r", libver="latest", swmr=True) as src, h5py.File(tmp, "a") as dst:
             available = int(src["snoflo/committed_frames"][0])
@@ -77,16 +74,6 @@ def _rebuild(path: Path, n_free: int, version: str, frames: int) -> None:
                     ds.resize(frames, axis=0)
                     ds[:] = data
             dst["snoflo/committed_frames"][0] = frames
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(tmp, path)
-        fsync_dir(path.parent)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 class TrajectoryWriter:

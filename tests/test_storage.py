@@ -14,6 +14,7 @@ import pytest
 from conftest import thesis
 from solver import Simulation
 from solver.state import SolverState
+from storage import atomic as atomic_module
 from storage import checkpoint as ckpt_module
 from storage.checkpoint import CheckpointWarning, checkpoint_paths, load_latest, write_checkpoint
 from storage.results import read_results
@@ -124,10 +125,10 @@ def test_crash_inside_a_checkpoint_write_keeps_the_previous_one(tmp_path, monkey
                 raise KeyboardInterrupt("killed between fsync and rename")
         return real_replace(src, dst)
 
-    monkeypatch.setattr(ckpt_module.os, "replace", dying_replace)
+    monkeypatch.setattr(atomic_module.os, "replace", dying_replace)
     with pytest.raises(KeyboardInterrupt):
         run_to_directory(cfg, run_dir)
-    monkeypatch.setattr(ckpt_module.os, "replace", real_replace)
+    monkeypatch.setattr(atomic_module.os, "replace", real_replace)
     assert [p.name for _, p in checkpoint_paths(run_dir)] == ["ckpt-00000002.h5", "ckpt-00000001.h5"]
     assert not list(run_dir.glob(".ckpt-*.partial"))  # the writer removed its temporary file
     resume_directory(run_dir)

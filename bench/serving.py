@@ -1,0 +1,48 @@
+"""A real `snoflo serve` for the service benchmarks: start it, wait for runs, stop it."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+
+from service.client import Client
+from service.server import free_port
+
+
+@contextmanager
+def serving(workers: int = 2, scheduler: str | None = None, env: dict | None = None):
+    """Yields a Client of a `snoflo serve` (own data directory) once its workers are up."""
+    port = free_port()
+    extra = ["--executor", "dask", "--scheduler", scheduler] if scheduler else []
+    proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
+                             "--workers", str(workers), "--data", tempfile.mkdtemp(prefix="snoflo-bench-"),
+                             *extra], env={**os.environ, **(env or {})})
+    client = Client(f"http://127.0.0.1:{port}", timeout=120)
+    try:
+        while True:
+            try:
+                if client.get("/health")["workers_alive"] >= workers:
+                    break
+            except OSError:
+                if proc.poll() is not None:
+                    raise RuntimeError("snoflo serve exited") from None
+                time.sleep(0.1)
+        yield client
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(120)
+
+
+def wait_runs(client: Client, ids: list[str], timeout: float = 1800) -> None:
+    """Until every run in `ids` has ended."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        status = {r["id"]: r["status"] for r in client.get("/runs")["data"]}
+        if all(status.get(i) in ("completed", "failed", "cancelled") for i in ids):
+            return
+        time.sleep(0.05)
+    raise TimeoutError("runs did not finish")
