@@ -96,7 +96,6 @@ def jump(pos, vel, acc, top, params, t_jump):
     """
     g = params[P_G]
     g_d = params[P_G_DISKS]
-    period = params[P_L]
     for i in range(pos.shape[0]):
         acc[i, 0] = 0.0
         acc[i, 1] = -g_d

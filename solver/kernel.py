@@ -7,7 +7,7 @@ import math
 
 from .forces import (E_ACTIVE, E_DISSIPATED, E_FX, E_FY, E_MAX_OVERLAP, E_MAX_PAIR, E_MULTI,
                      E_MULTI_OVERLAP,
-                     E_OVERLAPS, N_EVAL)
+                     E_OVERLAPS)
 from .freeflight import image_safe_limit, time_to_contact
 from .integrate import jump, snoflo1988_forces, snoflo1988_move, verlet_step
 from .jit import inlined, kernel
@@ -15,7 +15,7 @@ from .layout import (C_PROFILE_T, C_T, FAIL_FLEW_OFF, FAIL_JUMP_OVERLAP, FAIL_LE
                      FAIL_LIST_OVERFLOW, FAIL_NONFINITE, FAIL_OVERLAP, I_INDEX, I_TIME,
                      I_VALUE, INT_VERLET, K_JUMPS, K_OVERLAPS, K_REBUILDS, K_STEPS, OK, P_BIN_H,
                      P_D, P_DT, P_FREE_FLIGHT, P_G, P_INTEGRATOR, P_OVERLAP_MAX, P_PROFILE_DT,
-                     P_SKIN, P_U, P_VERLET_LIST, P_W, P_Y_CEILING, P_G_DISKS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
+                     P_SKIN, P_U, P_VERLET_LIST, P_Y_CEILING, P_G_DISKS, Q_COUNT, Q_VX, Q_VX2, Q_VY, Q_VY2, S_CONTACT,
                      S_DISSIPATED, S_FX, S_FX_MULTI, S_FY, S_FY_MULTI, S_JUMPS, S_MAX_OVERLAP,
                      S_MULTI, S_MULTI_OVERLAP, S_PROFILE_T, S_STEPS, S_TIME, S_WORK_IN, S_YTOP,
                      T_VY, T_Y)

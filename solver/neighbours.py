@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .contact import reset_history
-from .geometry import min_image, partner_position, wrap
+from .geometry import min_image, partner_position
 from .jit import inlined, kernel
 from .layout import N_HIST, P_D, P_L, P_SKIN, P_W, P_X_FLOOR, T_DRIFT, T_X, T_Y, T_Y_REF
 

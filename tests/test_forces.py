@@ -47,7 +47,6 @@ def test_forces_match_naive_reference(seed):
 def test_newton_third_law_closes_with_the_walls():
     rng = np.random.default_rng(5)
     config = RunConfig.model_validate({"scene": {"width": 6, "rows": 3, "cols": 6}})
-    params = make_params(config)
     d = config.particles.diameter
     pos = random_packing(rng, 18, 6, 3, d)
     y_top = pos[:, 1].max() + 0.98 * d
