@@ -15,12 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from service.demo import thesis_value
+
 QUANTITIES = {"stress_ratio": "S/N", "flow_depth_d": "flow depth [d]",
               "contact_time_fraction": "contact time fraction",
               "multi_contact_time_fraction": "multi-contact time fraction (force)",
               "multi_overlap_time_fraction": "multi-contact time fraction (overlap)",
               "shear_fraction": "M/S"}
-THESIS_COLUMN = {"multi_overlap_time_fraction": "multi_contact_time_fraction"}
 
 
 def series(rows, key, q):
@@ -31,13 +32,11 @@ def series(rows, key, q):
 
 
 def thesis_series(table, key, q):
-    q = THESIS_COLUMN.get(q, q)
-    if f"{q}_1" not in table[0]:
+    """(x, mean, standard error) of a thesis column; None if the table lacks it."""
+    values = np.array([thesis_value(t, q) for t in table])
+    if np.all(np.isnan(values[:, 0])):
         return None
-    x = np.array([t[key] for t in table])
-    a = np.array([t[f"{q}_1"] for t in table])
-    b = np.array([t[f"{q}_2"] for t in table])
-    return x, (a + b) / 2, np.abs(a - b) / 2
+    return np.array([t[key] for t in table]), values[:, 0], values[:, 1]
 
 
 def plot_vs_overburden(doc, out, plt):

@@ -112,7 +112,7 @@ def time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params, t_limit, per
 @kernel
 def image_safe_limit(vel, top, params):
     """Longest jump [s] in which no pair can reach a periodic image two periods away."""
-    vmax = max(abs(params[P_U]), 0.0)
+    vmax = abs(params[P_U])
     for i in range(vel.shape[0]):
         v = abs(vel[i, 0])
         if v > vmax:

@@ -10,6 +10,7 @@ from solver.config import RunConfig, canonical_json
 from solver.summary import to_csv, to_json
 from storage.results import RESULTS_NAME
 from storage.summary import load_summary
+from ...executor import config_from_row
 from ...jobs import RESUMABLE, JobStatus
 from ..convert import admit, check_queue, estimate, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
@@ -87,7 +88,7 @@ def resume_run(run_id: RunId, registry: RegistryDep, settings: SettingsDep,
     if JobStatus(row["status"]) not in RESUMABLE:
         raise HTTPException(status.HTTP_409_CONFLICT, f"run is {row['status']}; only "
                             "failed, cancelled or completed runs resume")
-    config = RunConfig.model_validate_json(row["config"])
+    config = config_from_row(row)
     if body is not None and body.duration is not None:
         if body.duration < config.run.duration:
             raise HTTPException(422, [{
