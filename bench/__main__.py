@@ -1,0 +1,37 @@
+"""Every validation and performance benchmark in one command, JSON and PNG into one folder.
+
+    python -m bench [--out bench/results] [--figures docs/figures] [--only NAME ...]
+
+Runs, in order: solver_speed, checkpoints, accuracy, stability, scaling, campaign, figures
+(the campaign's tables and figures), service and executors (these two start `snoflo serve`;
+service also needs wrk). Each writes <name>.json (and its charts) into --out.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import time
+
+ORDER = ("solver_speed", "checkpoints", "accuracy", "stability", "scaling", "campaign",
+         "figures", "service", "executors")
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="bench/results")
+    parser.add_argument("--figures", default="docs/figures", help="where figures puts its PNGs")
+    parser.add_argument("--only", nargs="+", choices=ORDER, help="run just these")
+    args = parser.parse_args(argv)
+    for name in args.only or ORDER:
+        started = time.perf_counter()
+        print(f"== bench.{name}", flush=True)
+        module = importlib.import_module(f"bench.{name}")
+        if name == "figures":
+            module.main(["--results", args.out, "--out", args.figures])
+        else:
+            module.main(["--out", args.out])
+        print(f"== bench.{name}: {time.perf_counter() - started:.0f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()
