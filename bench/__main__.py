@@ -2,9 +2,11 @@
 
     python -m bench [--out bench/results] [--figures docs/figures] [--only NAME ...]
 
-Runs, in order: solver_speed, checkpoints, accuracy, stability, scaling, campaign, figures
-(the campaign's tables and figures), service and executors (these two start `snoflo serve`;
-service also needs wrk). Each writes <name>.json (and its charts) into --out.
+Runs, in order: solver_speed, checkpoints, accuracy, stability, scaling, campaign, figures,
+service and executors. Each writes <name>.json (and its charts) into --out, except figures,
+which reads campaign.json from --out and writes the validation page's figures, tables and
+counting_agreement.json into --figures. service and executors start `snoflo serve`; service
+also needs wrk, executors the `dask` extra.
 """
 from __future__ import annotations
 
