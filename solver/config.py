@@ -16,6 +16,10 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 MAX_FREE_DISKS = 2_000_000
 MAX_STEPS = 10**12
 MAX_BOUNDARIES = 10**6
+MAX_PARTITIONS = 64
+#: free disks from which the default splits the force evaluation in two: at 10^4 two parts
+#: run 1.6x faster on two threads and as fast as one part on one; at 10^3 they gain nothing
+PARTITION_FROM = 10_000
 
 
 class _Section(BaseModel):
@@ -98,6 +102,11 @@ class NumericsConfig(_Section):
         "auto", description="all_pairs: every pair at every step (O(N^2) reference); cell_list: "
                             "a cell-built Verlet list (O(N)); auto: cell_list, the faster one from nine disks up")
     skin: float = Field(0.3, gt=0.0, le=0.45, description="Verlet-list skin [d]")
+    partitions: int | None = Field(
+        None, ge=1, le=MAX_PARTITIONS,
+        description="disk index ranges whose forces are summed separately, so that threads can "
+                    "share a step; results depend on it, never on the thread count; default "
+                    f"1 below {PARTITION_FROM} free disks, else 2 [-]")
     overlap_limit: float = Field(0.1, gt=0.0, le=0.5,
                                  description="largest overlap treated as valid soft-disk contact [d]")
     max_energy_created: float = Field(
@@ -141,6 +150,9 @@ class RunConfig(_Section):
             raise ValueError(f"scene.cols = {sc.cols} is wider than the cell: at most scene.width = {sc.width}")
         if self.n_free > MAX_FREE_DISKS:
             raise ValueError(f"scene.rows x scene.cols = {self.n_free} free disks exceeds {MAX_FREE_DISKS}")
+        if self.numerics.partitions is not None and self.numerics.partitions > self.n_free:
+            raise ValueError(f"numerics.partitions = {self.numerics.partitions} exceeds the "
+                             f"{self.n_free} free disks")
         if rn.interval > rn.duration:
             raise ValueError(f"run.interval = {rn.interval:g} s exceeds run.duration = {rn.duration:g} s")
         n = rn.duration / rn.interval
@@ -231,6 +243,13 @@ class RunConfig(_Section):
         # measured: on the nine-disk thesis scene the list's ~25 pairs beat all 108 pairs 1.9x
         return "cell_list"
 
+    @property
+    def partitions(self) -> int:
+        """Disk index ranges of the force evaluation (see solver.forces) [-]."""
+        if self.numerics.partitions is not None:
+            return self.numerics.partitions
+        return 1 if self.n_free < PARTITION_FROM else 2
+
     def derived(self) -> dict:
         """Derived values a user checks a config with (SI units)."""
         return {
@@ -241,7 +260,7 @@ class RunConfig(_Section):
             "contact_time_wall": self.contact_time_for(self.particles.mass),
             "dt_over_tc": self.dt_over_tc, "stability_limit": self.stability_limit,
             "expected_steps": self.expected_steps, "intervals": self.n_intervals,
-            "search": self.search,
+            "search": self.search, "partitions": self.partitions,
         }
 
     def content_hash(self) -> str:

@@ -5,6 +5,7 @@ floating-point sums, which would break bit-identical reruns and resumes. Small h
 the per-step path are inlined at Numba-IR level: a real call would pay reference counting
 on every array argument, which costs more than the arithmetic of a nine-disk scene.
 """
+import numba
 from numba import njit
 
 # `_nrt=False` compiles without the reference-counting runtime: the kernels only index
@@ -21,3 +22,24 @@ def kernel(fn):
 def inlined(fn):
     """Compile `fn` for inlining into its compiled callers."""
     return njit(inline="always", **JIT_OPTIONS)(fn)
+
+
+#: only the explicit `prange` loops run on threads. Loop fusion stays off: it merged a
+#: part loop with the next one, so that a part read disks another was still writing (a race
+#: that changed results).
+PARALLEL_OPTIONS = {"prange": True, "fusion": False, "comprehension": False, "reduction": False,
+                    "inplace_binop": False, "setitem": False, "numpy": False, "stencil": False}
+
+
+# A serial kernel loaded from the cache that calls a threaded one does not start Numba's
+# thread pool (numba/numba#8578) and crashes on its first call; start it before any kernel.
+numba.get_num_threads()
+
+
+def threaded_kernel(fn):
+    """Compile `fn` with its `prange` loops on Numba's threads (a real call, never inlined).
+
+    Only large scenes call these; keeping them out of line keeps the inlined loop of a small
+    scene as lean as a serial build.
+    """
+    return njit(parallel=dict(PARALLEL_OPTIONS), **JIT_OPTIONS)(fn)

@@ -25,7 +25,8 @@ P_BIN_H = 17       # profile bin height [m]
 P_SKIN = 18        # neighbour-list skin [m]; also bounds free-flight jumps
 P_VERLET_LIST = 19  # 1 = cell-built Verlet list, 0 = static all-pairs list
 P_X_FLOOR = 20     # x offset of the floor row [m] (0 in the thesis scene)
-N_PARAMS = 21
+P_PARTS = 21       # disk index ranges evaluated separately (threads share them; see forces)
+N_PARAMS = 22
 
 LAW_WALTON_BRAUN = 0
 LAW_SNOFLO1988 = 1
@@ -103,3 +104,9 @@ I_VALUE = 0
 I_INDEX = 1
 I_TIME = 2
 N_INFO = 3
+
+# --- per-part results of the disk loops: `ws.part_sums[c, :]` ---------------------------------
+R_DY = 0        # sum of the y displacements of a move [m]
+R_STALE = 1     # 1 if some disk moved more than skin / 2 since the list was built
+R_BAD = 2       # first disk that is not finite or outside the cell, -1 if none
+N_PART_SUMS = 3

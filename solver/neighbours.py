@@ -14,6 +14,10 @@ from .jit import inlined, kernel
 from .layout import N_HIST, P_D, P_L, P_SKIN, P_W, P_X_FLOOR, T_DRIFT, T_X, T_Y, T_Y_REF
 
 
+#: integer type of the pair list's disk ids (half the bytes of int64 per entry streamed)
+PAIR_DTYPE = np.int32
+
+
 def all_pairs(n_free, n_wall):
     """Every free-free pair (i < j) and every free-wall pair, sorted: (pair_i, pair_j)."""
     ii, jj = [], []
@@ -21,7 +25,7 @@ def all_pairs(n_free, n_wall):
         partners = list(range(i + 1, n_free)) + list(range(n_free, n_free + 2 * n_wall))
         ii.extend([i] * len(partners))
         jj.extend(partners)
-    return np.asarray(ii, dtype=np.int64), np.asarray(jj, dtype=np.int64)
+    return np.asarray(ii, dtype=PAIR_DTYPE), np.asarray(jj, dtype=PAIR_DTYPE)
 
 
 def empty_history(n_pairs):
@@ -32,20 +36,30 @@ def empty_history(n_pairs):
 
 
 @inlined
-def list_is_stale(pos, ref_pos, top, params):
-    """True when some disk or the top row moved more than skin / 2 since the list was built."""
+def top_far(top, params):
+    """True when the top row moved more than skin / 2 since the list was built (or never was)."""
+    ex = top[T_DRIFT]
+    ey = top[T_Y] - top[T_Y_REF]
+    return not ex * ex + ey * ey <= (0.5 * params[P_SKIN]) ** 2  # also for a NaN reference
+
+
+@inlined
+def disks_far(lo, hi, pos, ref_pos, params):
+    """True when one of disks lo..hi-1 moved more than skin / 2 since the list was built."""
     period = params[P_L]
     limit2 = (0.5 * params[P_SKIN]) ** 2
-    dt_x = top[T_DRIFT]
-    dt_y = top[T_Y] - top[T_Y_REF]
-    if not dt_x * dt_x + dt_y * dt_y <= limit2:  # also true for a NaN reference
-        return True
-    for i in range(pos.shape[0]):
+    for i in range(lo, hi):
         dx = min_image(pos[i, 0] - ref_pos[i, 0], period)
         dy = pos[i, 1] - ref_pos[i, 1]
         if dx * dx + dy * dy > limit2:
             return True
     return False
+
+
+@inlined
+def list_is_stale(pos, ref_pos, top, params):
+    """True when some disk or the top row moved more than skin / 2 since the list was built."""
+    return top_far(top, params) or disks_far(0, pos.shape[0], pos, ref_pos, params)
 
 
 @kernel

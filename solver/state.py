@@ -13,10 +13,10 @@ from .config import RunConfig
 from .layout import (C_PROFILE_T, C_T, INT_SNOFLO1988, INT_VERLET, LAW_SNOFLO1988,
                      LAW_WALTON_BRAUN, N_CLOCK, N_COUNTERS, N_PARAMS, N_PROFILE, N_SUMS,
                      N_TOP, P_BIN_H, P_D, P_DT, P_FREE_FLIGHT, P_G, P_G_DISKS, P_INTEGRATOR,
-                     P_K1, P_K2, P_L, P_LAW, P_MASS, P_MTOP, P_OVERLAP_MAX, P_PROFILE_DT,
+                     P_K1, P_K2, P_L, P_LAW, P_MASS, P_MTOP, P_OVERLAP_MAX, P_PARTS, P_PROFILE_DT,
                      P_SKIN, P_U, P_VERLET_LIST, P_W, P_X_FLOOR, P_Y_CEILING, T_AY, T_Y,
                      T_Y_REF)
-from .neighbours import all_pairs, empty_history
+from .neighbours import PAIR_DTYPE, all_pairs, empty_history
 
 #: pair-list capacity per free disk for a Verlet list, before it has to grow
 LIST_SLOTS_PER_DISK = 6
@@ -31,8 +31,8 @@ class SolverState(NamedTuple):
     top: np.ndarray        #: (N_TOP,) top block, see layout.T_*
     clock: np.ndarray      #: (N_CLOCK,) simulated time and last profile sample [s]
     counters: np.ndarray   #: (N_COUNTERS,) int64 steps, jumps, overlaps, rebuilds
-    pair_i: np.ndarray     #: (P,) int64 first disk of each listed pair
-    pair_j: np.ndarray     #: (P,) int64 partner id (free disk > i, or wall disk)
+    pair_i: np.ndarray     #: (P,) int32 first disk of each listed pair
+    pair_j: np.ndarray     #: (P,) int32 partner id (free disk > i, or wall disk)
     pair_hist: np.ndarray  #: (P, N_HIST) contact history, see layout.H_*
     n_pairs: np.ndarray    #: (1,) int64 live length of the pair list
     ref_pos: np.ndarray    #: (N, 2) centres when the Verlet list was built [m]
@@ -70,6 +70,7 @@ def make_params(config: RunConfig) -> np.ndarray:
     prm[P_SKIN] = config.numerics.skin * d
     prm[P_VERLET_LIST] = 1.0 if config.search == "cell_list" else 0.0
     prm[P_X_FLOOR] = 0.0
+    prm[P_PARTS] = config.partitions
     return prm
 
 
@@ -116,8 +117,8 @@ def initial_state(config: RunConfig) -> SolverState:
         n_pairs = len(pair_i)
     else:
         capacity = LIST_SLOTS_PER_DISK * n + 4 * w + 64
-        pair_i = np.zeros(capacity, dtype=np.int64)
-        pair_j = np.zeros(capacity, dtype=np.int64)
+        pair_i = np.zeros(capacity, dtype=PAIR_DTYPE)
+        pair_j = np.zeros(capacity, dtype=PAIR_DTYPE)
         n_pairs = 0
     top = np.zeros(N_TOP)
     top[T_Y] = (config.scene.rows + 1 - 0.05) * config.particles.diameter

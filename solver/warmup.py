@@ -9,14 +9,15 @@ from .run import run_config
 
 
 def warm_up() -> float:
-    """Run a few steps in every integrator x law x search; returns the wall time [s]."""
+    """Run a few steps in every integrator x law x search, in one part and in two (the
+    threaded kernels); returns the wall time [s]."""
     started = time.perf_counter()
     for integrator in ("verlet", "snoflo1988"):
         for law in ("walton_braun", "snoflo1988"):
-            for search in ("all_pairs", "cell_list"):
+            for search, parts in (("all_pairs", 1), ("cell_list", 1), ("cell_list", 2)):
                 run_config(RunConfig.model_validate({
                     "numerics": {"integrator": integrator, "contact_law": law,
-                                 "neighbour_search": search},
+                                 "neighbour_search": search, "partitions": parts},
                     "run": {"duration": 2e-5, "interval": 1e-5}}))
             collide(45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0, integrator, law)
     return time.perf_counter() - started

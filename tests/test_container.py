@@ -52,7 +52,8 @@ def test_install_steps_replayed_in_a_fresh_venv(tmp_path):
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "kernels ready" in done.stdout
     cached = [p.name for p in cache.rglob("*.nbi")]  # Numba's index files: <module>.<function>-...
-    for kernel in ("kernel.advance", "kernel.prime", "collision._collide", "neighbours.rebuild_list"):
+    for kernel in ("kernel.advance-", "forces._evaluate_parts-", "integrate._move_parts-",
+                   "kernel.prime", "collision._collide", "neighbours.rebuild_list"):
         assert any(name.startswith(kernel) for name in cached), (kernel, sorted(cached)[:30])
     probe = subprocess.run([str(venv / "bin/python"), "-c",
                             "import service.api.main, service.dask_executor, distributed"],
