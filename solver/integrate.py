@@ -22,8 +22,9 @@ from .neighbours import disks_far, list_is_stale, top_far
 
 
 @inlined
-def _move_disks(lo, hi, pos, vel, acc, params, h):
-    """Move disks lo..hi-1 by v h + a h^2 / 2; returns the sum of their y displacements [m]."""
+def _move_disks(lo, hi, pos, vel, acc, params, h, drift):
+    """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `drift`, their velocities by a h
+    (the 1988 update, in the same pass); returns the sum of their y displacements [m]."""
     period = params[P_L]
     hh = 0.5 * h * h
     dy_sum = 0.0
@@ -32,6 +33,9 @@ def _move_disks(lo, hi, pos, vel, acc, params, h):
         pos[i, 0] = wrap(pos[i, 0] + vel[i, 0] * h + acc[i, 0] * hh, period)
         pos[i, 1] += dy
         dy_sum += dy
+        if drift:
+            vel[i, 0] += acc[i, 0] * h
+            vel[i, 1] += acc[i, 1] * h
     return dy_sum
 
 
@@ -46,7 +50,7 @@ def first_bad_disk(lo, hi, pos, y_top):
 
 
 @threaded_kernel
-def _move_parts(pos, vel, acc, ref_pos, params, h, y_top, check_list, part_sums):
+def _move_parts(pos, vel, acc, ref_pos, params, h, drift, y_top, check_list, part_sums):
     """Move the disks part by part on threads; returns (sum of y displacements [m], stale).
 
     Each part also notes its first bad disk in part_sums[:, R_BAD].
@@ -54,7 +58,7 @@ def _move_parts(pos, vel, acc, ref_pos, params, h, y_top, check_list, part_sums)
     n_parts = part_sums.shape[0]
     for c in prange(n_parts):
         lo, hi = part_bounds(pos.shape[0], n_parts, c)
-        part_sums[c, R_DY] = _move_disks(lo, hi, pos, vel, acc, params, h)
+        part_sums[c, R_DY] = _move_disks(lo, hi, pos, vel, acc, params, h, drift)
         part_sums[c, R_STALE] = 1.0 if check_list and disks_far(lo, hi, pos, ref_pos,
                                                                   params) else 0.0
         part_sums[c, R_BAD] = first_bad_disk(lo, hi, pos, y_top)
@@ -67,8 +71,8 @@ def _move_parts(pos, vel, acc, ref_pos, params, h, y_top, check_list, part_sums)
 
 
 @inlined
-def move_bodies(pos, vel, acc, top, params, h, ref_pos, check_list, part_sums):
-    """Advance every body by v h + a h^2 / 2.
+def move_bodies(pos, vel, acc, top, params, h, drift, ref_pos, check_list, part_sums):
+    """Advance every body by v h + a h^2 / 2 (and, with `drift`, the disks' velocities by a h).
 
     Returns the top block's displacement (dx, dy) [m], the work of gravity on the disks [J]
     and, if `check_list`, whether some body moved more than skin / 2 since the list was built.
@@ -81,11 +85,11 @@ def move_bodies(pos, vel, acc, top, params, h, ref_pos, check_list, part_sums):
     top[T_DRIFT] += dx_top
     n_free = pos.shape[0]
     if int(params[P_PARTS]) == 1:
-        dy_sum = _move_disks(0, n_free, pos, vel, acc, params, h)
+        dy_sum = _move_disks(0, n_free, pos, vel, acc, params, h, drift)
         stale = check_list and list_is_stale(pos, ref_pos, top, params)
     else:
-        dy_sum, stale = _move_parts(pos, vel, acc, ref_pos, params, h, top[T_Y], check_list,
-                                    part_sums)
+        dy_sum, stale = _move_parts(pos, vel, acc, ref_pos, params, h, drift, top[T_Y],
+                                    check_list, part_sums)
         stale = check_list and (stale or top_far(top, params))
     return dx_top, dy_top, -params[P_MASS] * params[P_G_DISKS] * dy_sum, stale
 
@@ -134,21 +138,6 @@ def _accelerate_parts(acc, frc, params, n_parts):
 
 
 @inlined
-def _drift_disks(lo, hi, vel, acc, h):
-    """The 1988 velocity update v += a h of disks lo..hi-1."""
-    for i in range(lo, hi):
-        vel[i, 0] += acc[i, 0] * h
-        vel[i, 1] += acc[i, 1] * h
-
-
-@threaded_kernel
-def _drift_parts(vel, acc, h, n_parts):
-    for c in prange(n_parts):
-        lo, hi = part_bounds(vel.shape[0], n_parts, c)
-        _drift_disks(lo, hi, vel, acc, h)
-
-
-@inlined
 def verlet_kick(pos, vel, acc, top, params, frc, ev, h, fx_old, fy_old, dx_top, dy_top,
                 g_work):
     """Second half of a velocity-Verlet step, after the forces at the new positions.
@@ -188,12 +177,8 @@ def snoflo1988_move(pos, vel, acc, top, params, h, ref_pos, check_list, part_sum
 
     Returns (work on the disks [J], list stale).
     """
-    dx_top, dy_top, g_work, stale = move_bodies(pos, vel, acc, top, params, h, ref_pos,
+    dx_top, dy_top, g_work, stale = move_bodies(pos, vel, acc, top, params, h, True, ref_pos,
                                                 check_list, part_sums)
-    if int(params[P_PARTS]) == 1:
-        _drift_disks(0, pos.shape[0], vel, acc, h)
-    else:
-        _drift_parts(vel, acc, h, int(params[P_PARTS]))
     top[T_VY] += top[T_AY] * h
     return -(top[T_FX] * dx_top + top[T_FY] * dy_top) + g_work, stale
 
@@ -216,7 +201,7 @@ def jump(pos, vel, acc, top, params, t_jump, ref_pos, check_list, part_sums):
     top[T_AY] = -g
     top[T_FX] = 0.0
     top[T_FY] = 0.0
-    _, _, g_work, stale = move_bodies(pos, vel, acc, top, params, t_jump, ref_pos,
+    _, _, g_work, stale = move_bodies(pos, vel, acc, top, params, t_jump, False, ref_pos,
                                       check_list, part_sums)
     for i in range(pos.shape[0]):
         vel[i, 1] -= g_d * t_jump

@@ -222,7 +222,7 @@ def advance(pos, vel, acc, top, clock, counters, pair_i, pair_j, hist, n_pairs_b
         if verlet:
             fx_old = top[T_FX]
             fy_old = top[T_FY]
-            dx_top, dy_top, g_work, stale = move_bodies(pos, vel, acc, top, params, h,
+            dx_top, dy_top, g_work, stale = move_bodies(pos, vel, acc, top, params, h, False,
                                                         ref_pos, use_list, part_sums)
             if stale:
                 n_pairs = _rebuild(pos, ref_pos, top, params, pair_i, pair_j, hist,
