@@ -270,7 +270,7 @@ class RunConfig(_Section):
     def trajectory_hash(self) -> str:
         """Hash of everything but run.duration: configs that share it share their trajectory
         up to the shorter duration, which is what lets a finished run be extended."""
-        data = self.model_dump(mode="json")
+        data = _hashed_form(self)
         del data["run"]["duration"]
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
@@ -281,9 +281,23 @@ class RunConfig(_Section):
         return RunConfig.model_validate(data)
 
 
+#: optional fields added after run directories and registries held configs: written out and
+#: hashed only when set, so that a config stored before them keeps its hashes (its checkpoints
+#: still resume, a resubmission still finds its run)
+ADDED_OPTIONAL = (("numerics", "partitions"),)
+
+
+def _hashed_form(config: RunConfig) -> dict:
+    data = config.model_dump(mode="json")
+    for section, name in ADDED_OPTIONAL:
+        if data[section][name] is None:
+            del data[section][name]
+    return data
+
+
 def canonical_json(config: RunConfig) -> str:
-    """Sorted, explicit JSON of a config (defaults written out)."""
-    return json.dumps(config.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    """Sorted, explicit JSON of a config (defaults written out, see ADDED_OPTIONAL)."""
+    return json.dumps(_hashed_form(config), sort_keys=True, separators=(",", ":"))
 
 
 def load_config(path: str | Path) -> RunConfig:

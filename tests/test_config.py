@@ -5,6 +5,7 @@ import pytest
 from pydantic import ValidationError
 
 from solver import RunConfig, load_config
+from solver.config import canonical_json
 
 
 def test_defaults_are_the_thesis_scene():
@@ -53,6 +54,18 @@ def test_toml_and_json_load_alike(tmp_path):
     assert a.content_hash() != RunConfig().content_hash()
     with pytest.raises(ValueError, match="end in .toml or .json"):
         load_config(tmp_path / "a.yaml")
+
+
+def test_hashes_of_configs_stored_before_partitions_are_kept():
+    # the hashes this config had before numerics.partitions existed (version 0.1.0): run
+    # directories and registry rows written then must still match
+    config = RunConfig.model_validate({"drive": {"overburden": 15000}})
+    assert config.content_hash() == "aadc9bd58a416eb58bf71bf8b7d899ee55be13e97ce4f53376d87646f57b3580"
+    assert config.trajectory_hash() == "17aa38bc2e496b0a8c59d4942fa8f91aeccf5c0d02a665cc73800d8f8fd7a3a9"
+    two = RunConfig.model_validate({"drive": {"overburden": 15000}, "numerics": {"partitions": 2}})
+    assert two.content_hash() != config.content_hash()
+    assert two.trajectory_hash() != config.trajectory_hash()
+    assert RunConfig.model_validate_json(canonical_json(two)) == two
 
 
 def test_derived_values_are_exposed():

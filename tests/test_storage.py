@@ -1,4 +1,6 @@
 """Checkpoints, crash safety and bit-exact resume of run directories."""
+import hashlib
+import json
 import os
 import random
 import signal
@@ -186,6 +188,28 @@ def test_extending_a_finished_run_equals_the_longer_run(tmp_path):
     run_to_directory(config(duration=0.4), long_)
     assert_same_run(short, long_)
     assert read_results(short)["meta"]["config"]["run"]["duration"] == 0.4
+
+
+def test_a_run_stored_before_partitions_and_int32_pair_ids_extends(tmp_path):
+    """A directory as version 0.1.0 wrote it: no numerics.partitions in config.json, int64
+    pair ids in the checkpoint. It still extends, and ends equal to an uninterrupted run."""
+    old, ref = tmp_path / "old", tmp_path / "ref"
+    run_to_directory(config(duration=0.2), old)
+    stored = json.loads((old / "config.json").read_text())
+    del stored["config"]["numerics"]["partitions"]
+    (old / "config.json").write_text(json.dumps(stored))
+    ckpt = load_latest(old)
+    state = ckpt.state._replace(pair_i=ckpt.state.pair_i.astype(np.int64),
+                                pair_j=ckpt.state.pair_j.astype(np.int64))
+    # 0.1.0 hashed the config as stored, i.e. without the field
+    trajectory = {**stored["config"], "run": {**stored["config"]["run"]}}
+    del trajectory["run"]["duration"]
+    meta = {k: v for k, v in ckpt.meta.items() if k not in ("format", "seq", "time")}
+    meta["trajectory_hash"] = hashlib.sha256(json.dumps(trajectory, sort_keys=True).encode()).hexdigest()
+    write_checkpoint(old, state, ckpt.record, meta)
+    resume_directory(old, duration=0.4)
+    run_to_directory(config(duration=0.4), ref)
+    assert_same_run(old, ref)
 
 
 def test_a_directory_refuses_a_second_run_and_another_config(reference, tmp_path):
