@@ -14,13 +14,11 @@ from .jit import inlined, kernel
 from .layout import (C_PROFILE_T, C_T, FAIL_FLEW_OFF, FAIL_JUMP_OVERLAP, FAIL_LEFT_CELL,
                      FAIL_LIST_OVERFLOW, FAIL_NONFINITE, FAIL_OVERLAP, I_INDEX, I_TIME,
                      I_VALUE, INT_VERLET, K_JUMPS, K_OVERLAPS, K_REBUILDS, K_STEPS, OK, P_BIN_H,
-                     P_D, P_DT, P_FREE_FLIGHT, P_G, P_INTEGRATOR, P_OVERLAP_MAX, P_PARTS,
-                     P_PROFILE_DT,
-                     P_SKIN, P_U, P_VERLET_LIST, P_Y_CEILING, P_G_DISKS, Q_COUNT, Q_VX, Q_VX2,
-                     Q_VY, Q_VY2, R_BAD, S_CONTACT,
-                     S_DISSIPATED, S_FX, S_FX_MULTI, S_FY, S_FY_MULTI, S_JUMPS, S_MAX_OVERLAP,
-                     S_MULTI, S_MULTI_OVERLAP, S_PROFILE_T, S_STEPS, S_TIME, S_WORK_IN, S_YTOP,
-                     T_FX, T_FY, T_VY, T_Y)
+                     P_D, P_DT, P_FREE_FLIGHT, P_G, P_G_DISKS, P_INTEGRATOR, P_OVERLAP_MAX,
+                     P_PARTS, P_PROFILE_DT, P_SKIN, P_U, P_VERLET_LIST, P_Y_CEILING, Q_COUNT,
+                     Q_VX, Q_VX2, Q_VY, Q_VY2, R_BAD, S_CONTACT, S_DISSIPATED, S_FX, S_FX_MULTI,
+                     S_FY, S_FY_MULTI, S_JUMPS, S_MAX_OVERLAP, S_MULTI, S_MULTI_OVERLAP,
+                     S_PROFILE_T, S_STEPS, S_TIME, S_WORK_IN, S_YTOP, T_FX, T_FY, T_VY, T_Y)
 from .neighbours import list_is_stale, rebuild_list
 
 
