@@ -58,8 +58,9 @@ def _first_entry(pair_i, n_pairs, disk):
 
 @inlined
 def _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
-                   spill_j, spill_f, spill_flags, spill_span, parts):
-    """Entries of the disks of part c: forces, contact counts, spills, its row of `parts`."""
+                   spill_j, spill_f, spill_flags, spill_span, report):
+    """Entries of the disks of part c: forces, contact counts, spills, and its `report`
+    (N_EVAL,); with one part that is the whole evaluation, in list order."""
     n_free = pos.shape[0]
     n_wall = int(params[P_W])
     d = params[P_D]
@@ -159,110 +160,15 @@ def _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, params, 
             n_spill += 1
     spill_span[c, 0] = first
     spill_span[c, 1] = n_spill
-    parts[c, E_FX] = fx_top
-    parts[c, E_FY] = fy_top
-    parts[c, E_ACTIVE] = n_active
-    parts[c, E_MULTI] = multi
-    parts[c, E_OVERLAPS] = n_overlap
-    parts[c, E_DISSIPATED] = dissipated
-    parts[c, E_MAX_OVERLAP] = max_overlap
-    parts[c, E_MAX_PAIR] = max_pair
-    parts[c, E_MULTI_OVERLAP] = multi_overlap
-
-
-@inlined
-def _evaluate_whole(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch, out):
-    """The evaluation of one part, in list order (small scenes: the fastest path measured)."""
-    n_free = pos.shape[0]
-    n_wall = int(params[P_W])
-    d = params[P_D]
-    period = params[P_L]
-    k1 = params[P_K1]
-    k2 = params[P_K2]
-    plastic = 1.0 - k1 / k2
-    law = int(params[P_LAW])
-    top_shift = top[T_X]
-    floor_shift = params[P_X_FLOOR]
-    y_top = top[T_Y]
-    for k in range(n_free):
-        frc[k, 0] = 0.0
-        frc[k, 1] = 0.0
-    for k in range(touch.shape[2]):
-        touch[0, 0, k] = 0
-        touch[0, 1, k] = 0
-    fx_top = 0.0
-    fy_top = 0.0
-    n_active = 0
-    n_overlap = 0
-    multi = 0
-    multi_overlap = 0
-    dissipated = 0.0
-    max_overlap = 0.0
-    max_pair = -1
-    d2 = d * d
-    for p in range(n_pairs):
-        i = pair_i[p]
-        j = pair_j[p]
-        if j < n_free:
-            xj = pos[j, 0]
-            yj = pos[j, 1]
-        else:
-            xj, yj = wall_position(j - n_free, n_wall, d, period, floor_shift, top_shift, y_top)
-        dy = yj - pos[i, 1]
-        s1 = hist[p, H_S1]
-        was_apart = s1 >= d
-        if was_apart and (dy >= d or dy <= -d):
-            continue
-        dx = min_image(xj - pos[i, 0], period)
-        r2 = dx * dx + dy * dy
-        if was_apart and r2 >= d2:
-            continue
-        s = math.sqrt(r2)
-        force, active, lost, dmax, d0, s1, s2, f = pair_force(
-            s, hist[p, H_DMAX], hist[p, H_D0], s1, hist[p, H_S2], hist[p, H_F], law, d, k1, k2,
-            plastic)
-        hist[p, H_DMAX] = dmax
-        hist[p, H_D0] = d0
-        hist[p, H_S1] = s1
-        hist[p, H_S2] = s2
-        hist[p, H_F] = f
-        dissipated += lost
-        if s < d:
-            n_overlap += 1
-            touch[0, 1, i] += 1
-            touch[0, 1, j] += 1
-            if touch[0, 1, i] >= 2 or touch[0, 1, j] >= 2:
-                multi_overlap = 1
-            if d - s > max_overlap:
-                max_overlap = d - s
-                max_pair = p
-        if force > 0.0:
-            scale = force / s
-            fx = scale * dx
-            fy = scale * dy
-            frc[i, 0] -= fx
-            frc[i, 1] -= fy
-            if j < n_free:
-                frc[j, 0] += fx
-                frc[j, 1] += fy
-            elif j >= n_free + n_wall:
-                fx_top += fx
-                fy_top += fy
-        if active:
-            n_active += 1
-            touch[0, 0, i] += 1
-            touch[0, 0, j] += 1
-            if touch[0, 0, i] >= 2 or touch[0, 0, j] >= 2:
-                multi = 1
-    out[E_FX] = fx_top
-    out[E_FY] = fy_top
-    out[E_ACTIVE] = n_active
-    out[E_MULTI] = multi
-    out[E_OVERLAPS] = n_overlap
-    out[E_DISSIPATED] = dissipated
-    out[E_MAX_OVERLAP] = max_overlap
-    out[E_MAX_PAIR] = max_pair
-    out[E_MULTI_OVERLAP] = multi_overlap
+    report[E_FX] = fx_top
+    report[E_FY] = fy_top
+    report[E_ACTIVE] = n_active
+    report[E_MULTI] = multi
+    report[E_OVERLAPS] = n_overlap
+    report[E_DISSIPATED] = dissipated
+    report[E_MAX_OVERLAP] = max_overlap
+    report[E_MAX_PAIR] = max_pair
+    report[E_MULTI_OVERLAP] = multi_overlap
 
 
 @inlined
@@ -313,7 +219,7 @@ def _evaluate_parts(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, out, t
     n_free = pos.shape[0]
     for c in prange(n_parts):
         _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, params, frc,
-                       touch, spill_j, spill_f, spill_flags, spill_span, parts)
+                       touch, spill_j, spill_f, spill_flags, spill_span, parts[c])
     # part 0 receives nothing from other parts: its own counts are complete
     for c in prange(1, n_parts):
         _gather_part(c, n_parts, n_free, frc, touch, spill_j, spill_f, spill_flags,
@@ -359,7 +265,8 @@ def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, out, w
     parts' spills and reports.
     """
     if int(params[P_PARTS]) == 1:
-        _evaluate_whole(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, ws.touch, out)
+        _evaluate_part(0, 1, pos, top, pair_i, pair_j, n_pairs, hist, params, frc, ws.touch,
+                       ws.spill_j, ws.spill_f, ws.spill_flags, ws.spill_span, out)
     else:
         _evaluate_parts(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, out, ws.touch,
                         ws.spill_j, ws.spill_f, ws.spill_flags, ws.spill_span, ws.parts)
