@@ -2,7 +2,7 @@
 
     python -m bench [--out bench/results] [--figures docs/figures] [--only NAME ...]
 
-Runs, in order: solver_speed, checkpoints, accuracy, stability, scaling, campaign, figures,
+Runs, in order: solver_speed, checkpoints, results_file, accuracy, stability, scaling, campaign, figures,
 service and executors. Each writes <name>.json (and its charts) into --out, except figures,
 which reads campaign.json from --out and writes the validation page's figures, tables and
 counting_agreement.json into --figures. service and executors start `snoflo serve`; service
@@ -14,7 +14,7 @@ import argparse
 import importlib
 import time
 
-ORDER = ("solver_speed", "checkpoints", "accuracy", "stability", "scaling", "campaign",
+ORDER = ("solver_speed", "checkpoints", "results_file", "accuracy", "stability", "scaling", "campaign",
          "figures", "service", "executors")
 
 

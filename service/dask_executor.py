@@ -70,7 +70,10 @@ class DaskDispatcher:
             del self.inflight[run_id]
             if future.status == "error":
                 err = future.exception()
-                self.registry.finish(run_id, owner, JobStatus.failed, f"dask: {err!r}")
+                log.error("run %s: dask task failed: %r", run_id, err)
+                self.registry.finish(run_id, owner, JobStatus.failed,
+                                     f"internal error: the Dask task failed ({type(err).__name__}); "
+                                     "details in the server log")
 
     def _submit_queued(self) -> None:
         while len(self.inflight) < self._capacity():

@@ -11,7 +11,6 @@ import logging
 import os
 import threading
 import time
-import traceback
 from pathlib import Path
 from typing import Callable
 
@@ -86,6 +85,12 @@ def execute(config: RunConfig, run_dir: Path, progress: Callable | None = None) 
         run_to_directory(config, run_dir, progress, resume=True)
 
 
+def internal_error(err: BaseException) -> str:
+    """The one line a client sees for a run that crashed: its kind, never paths or code."""
+    return (f"internal error: {type(err).__name__} in the worker; the run keeps its last "
+            "checkpoint and can be resumed (details in the server log)")
+
+
 def config_from_row(row: dict) -> RunConfig:
     """The RunConfig a registry row was submitted with."""
     return RunConfig.model_validate(json.loads(row["config"]))
@@ -130,8 +135,9 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
         else:
             outcome, error = None, stop.reason
     except Exception as err:  # a bug or an I/O error: recorded, never silent
+        # the traceback (with the server's paths) goes to the log, the client gets one line
         log.exception("run %s crashed", run_id)
-        outcome, error = JobStatus.failed, f"internal error: {err!r}\n{traceback.format_exc(limit=5)}"
+        outcome, error = JobStatus.failed, internal_error(err)
     finally:
         done.set()
         beat.join()

@@ -52,6 +52,11 @@ CREATE TABLE IF NOT EXISTS sweep_runs (
     setting TEXT NOT NULL,
     PRIMARY KEY (sweep_id, position)
 );
+CREATE TABLE IF NOT EXISTS run_hashes (
+    config_hash TEXT NOT NULL,
+    run_id TEXT NOT NULL,
+    PRIMARY KEY (config_hash, run_id)
+);
 CREATE TABLE IF NOT EXISTS workers (
     owner TEXT PRIMARY KEY,
     pid INTEGER,
@@ -59,6 +64,14 @@ CREATE TABLE IF NOT EXISTS workers (
     run_id TEXT
 );
 """
+
+
+class QueueFull(Exception):
+    """Queueing would pass the cap; nothing was written."""
+
+    def __init__(self, queued: int, adding: int, cap: int):
+        super().__init__(f"queue full: {queued} queued, {adding} more asked, cap {cap}")
+        self.queued, self.adding, self.cap = queued, adding, cap
 
 
 def new_id() -> str:
@@ -107,24 +120,51 @@ class Registry:
 
     # --- runs ------------------------------------------------------------------------------
     def submit(self, config_json: str, config_hash: str, duration: float, max_attempts: int,
-               force: bool = False, now: float | None = None) -> tuple[dict, bool]:
+               force: bool = False, now: float | None = None,
+               max_queued: int | None = None) -> tuple[dict, bool]:
         """Queue a run; with the same config already known (and not `force`) return that one.
 
-        Returns (row, created).
+        Returns (row, created). Raises QueueFull when a new run would pass `max_queued`.
         """
+        (row, created), = self.submit_many([(config_json, config_hash, duration)], max_attempts,
+                                           force, now, max_queued)
+        return row, created
+
+    def submit_many(self, items: list[tuple[str, str, float]], max_attempts: int,
+                    force: bool = False, now: float | None = None,
+                    max_queued: int | None = None) -> list[tuple[dict, bool]]:
+        """Queue (config_json, config_hash, duration) items in one transaction: the known
+        configs are looked up first, and only the new runs count against `max_queued`."""
         now = time.time() if now is None else now
         with self._transaction() as db:
-            if not force:
-                row = db.execute("SELECT * FROM runs WHERE config_hash = ? ORDER BY created_at "
-                                 "LIMIT 1", (config_hash,)).fetchone()
-                if row is not None:
-                    return dict(row), False
-            run_id = new_id()
-            db.execute("INSERT INTO runs (id, config, config_hash, status, max_attempts, "
-                       "created_at, updated_at, duration) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                       (run_id, config_json, config_hash, JobStatus.queued.value, max_attempts,
-                        now, now, duration))
-            return dict(db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()), True
+            found = [None if force else self._known(db, h) for _, h, _ in items]
+            adding = sum(1 for f in found if f is None)
+            if max_queued is not None and adding:
+                queued = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'queued'").fetchone()[0]
+                if queued + adding > max_queued:
+                    raise QueueFull(queued, adding, max_queued)
+            out = []
+            for (config_json, config_hash, duration), known in zip(items, found):
+                if known is not None:
+                    out.append((known, False))
+                    continue
+                run_id = new_id()
+                db.execute("INSERT INTO runs (id, config, config_hash, status, max_attempts, "
+                           "created_at, updated_at, duration) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                           (run_id, config_json, config_hash, JobStatus.queued.value, max_attempts,
+                            now, now, duration))
+                out.append((dict(db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()),
+                            True))
+            return out
+
+    @staticmethod
+    def _known(db, config_hash: str) -> dict | None:
+        """The oldest run submitted with this config hash, now or before a resume changed it."""
+        row = db.execute(
+            "SELECT * FROM runs WHERE config_hash = ? OR id IN "
+            "(SELECT run_id FROM run_hashes WHERE config_hash = ?) ORDER BY created_at, rowid "
+            "LIMIT 1", (config_hash, config_hash)).fetchone()
+        return dict(row) if row is not None else None
 
     def get(self, run_id: str) -> dict | None:
         with self._db() as db:
@@ -221,10 +261,24 @@ class Registry:
         return dict(row) if row else None
 
     def resume(self, run_id: str, config_json: str | None = None, config_hash: str | None = None,
-               duration: float | None = None, now: float | None = None) -> dict | None:
-        """Queue a failed, cancelled or completed run again (optionally with a new config)."""
+               duration: float | None = None, now: float | None = None,
+               max_queued: int | None = None) -> dict | None:
+        """Queue a failed, cancelled or completed run again (optionally with a new config).
+
+        The hash it had stays known, so resubmitting the config it was first given finds it.
+        Raises QueueFull when the queue is at `max_queued`.
+        """
         now = time.time() if now is None else now
         with self._transaction() as db:
+            if max_queued is not None:
+                queued = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'queued'").fetchone()[0]
+                if queued + 1 > max_queued:
+                    raise QueueFull(queued, 1, max_queued)
+            if config_hash is not None:
+                db.execute("INSERT OR IGNORE INTO run_hashes (config_hash, run_id) "
+                           "SELECT config_hash, id FROM runs WHERE id = ? AND config_hash != ? "
+                           "AND status IN ('failed', 'cancelled', 'completed')",
+                           (run_id, config_hash))
             db.execute(
                 "UPDATE runs SET status = 'queued', attempts = 0, error = NULL, cancel_requested = 0, "
                 "finished_at = NULL, updated_at = ?, config = COALESCE(?, config), "
@@ -269,6 +323,16 @@ class Registry:
     def worker_gone(self, owner: str) -> None:
         with self._db() as db:
             db.execute("DELETE FROM workers WHERE owner = ?", (owner,))
+
+    def workers(self) -> list[dict]:
+        with self._db() as db:
+            return [dict(r) for r in db.execute("SELECT * FROM workers")]
+
+    def expire_leases_of(self, owner: str) -> None:
+        """End the leases of a worker known to be dead (the reaper takes its runs next)."""
+        with self._transaction() as db:
+            db.execute("UPDATE runs SET lease_expires_at = 0 WHERE lease_owner = ? "
+                       "AND status = 'running'", (owner,))
 
     def workers_alive(self, within_s: float, now: float | None = None) -> list[dict]:
         now = time.time() if now is None else now

@@ -42,8 +42,13 @@ class Service:
         else:
             self.pool = WorkerPool(Path(settings.data_dir), workers or settings.workers)
         from .api.main import create_app
-        self.server = uvicorn.Server(uvicorn.Config(create_app(), host=host, port=port,
-                                                    log_level="warning"))
+        from .connections import with_header_deadline
+        self.server = uvicorn.Server(uvicorn.Config(
+            create_app(), host=host, port=port, log_level="warning",
+            http=with_header_deadline(settings.header_timeout_seconds),
+            limit_concurrency=settings.max_connections,
+            timeout_keep_alive=settings.keep_alive_seconds,
+            h11_max_incomplete_event_size=64 * 1024))
         self.thread: threading.Thread | None = None
 
     @property

@@ -8,6 +8,7 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -20,10 +21,44 @@ log = logging.getLogger("snoflo.supervisor")
 
 
 def worker_env(n_workers: int) -> dict:
-    """Environment of a worker: Numba threads so that workers x threads <= cores."""
+    """Environment of a worker: Numba threads so that workers x threads <= cores, and the
+    supervisor's pid, which the worker must not outlive."""
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // max(1, n_workers)))
+    env["SNOFLO_SUPERVISOR_PID"] = str(os.getpid())
     return env
+
+
+def local_pid(owner: str) -> int | None:
+    """The pid in a worker's owner name (hostname:pid:random) if it runs on this host."""
+    parts = owner.rsplit(":", 2)
+    if len(parts) != 3 or parts[0] != socket.gethostname() or not parts[1].isdigit():
+        return None
+    return int(parts[1])
+
+
+def pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def forget_dead_local_workers(registry: Registry) -> int:
+    """Drop the registry's rows of this host's workers that no longer exist (killed with an
+    earlier supervisor) and expire their leases at once, so their runs are taken up again
+    now rather than a lease later. Returns how many were found."""
+    dead = [w["owner"] for w in registry.workers()
+            if (pid := local_pid(w["owner"])) is not None and not pid_alive(pid)]
+    for owner in dead:
+        registry.expire_leases_of(owner)
+        registry.worker_gone(owner)
+    if dead:
+        registry.reap()
+    return len(dead)
 
 
 class WorkerPool:
@@ -43,6 +78,7 @@ class WorkerPool:
                                 env=worker_env(self.n))
 
     def start(self) -> None:
+        forget_dead_local_workers(Registry(self.data_dir))
         self.procs = [self._spawn() for _ in range(self.n)]
         self._watch = threading.Thread(target=self._watch_loop, name="snoflo-supervisor", daemon=True)
         self._watch.start()
@@ -61,10 +97,17 @@ class WorkerPool:
         return [p.pid for p in self.procs]
 
     def stop(self, timeout: float = 30.0) -> None:
-        """SIGTERM every worker (running jobs go back to the queue), SIGKILL stragglers."""
+        """SIGTERM every worker (running jobs go back to the queue), SIGKILL stragglers.
+
+        The workers are signalled before the watch thread ends: a worker it started dies
+        with that thread (parent-death signal), which would skip the graceful stop."""
         self._stop.set()
+        self._terminate(timeout)
         if self._watch is not None:
             self._watch.join()
+        self._terminate(timeout)  # any the watch thread started while stopping
+
+    def _terminate(self, timeout: float) -> None:
         for proc in self.procs:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGTERM)

@@ -1,4 +1,4 @@
-"""The run configuration: Pydantic models whose defaults are the thesis's scene (SPEC section 5).
+"""The run configuration: Pydantic models whose defaults are the thesis's scene (docs/model.md).
 
 Every field states its unit. Invalid input is rejected with the field and the bound it broke.
 """
@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import sys
 import tomllib
 from pathlib import Path
 from typing import Literal
@@ -17,13 +18,25 @@ MAX_FREE_DISKS = 2_000_000
 MAX_STEPS = 10**12
 MAX_BOUNDARIES = 10**6
 MAX_PARTITIONS = 64
+#: largest memory one run may need; a worker on a 24 GiB machine runs two at once [bytes]
+MAX_RUN_BYTES = 4 * 2**30
+#: measured memory per free disk at 10^5 disks: state, pair list, cells, copies (bench.checkpoints) [bytes]
+BYTES_PER_DISK = 900
+#: per wall disk (floor and block rows) [bytes]
+BYTES_PER_WALL_DISK = 64
+#: per completed interval in the run record, beside its profiles: the row as a dict [bytes]
+BYTES_PER_INTERVAL = 3000
+#: per profile bin: the open interval's sums, and 4 float64 profiles per interval kept twice
+#: (the record and the checkpoint's copy of it) [bytes]
+BYTES_PER_BIN, BYTES_PER_BIN_INTERVAL = 40, 64
 #: free disks from which the default splits the force evaluation in two: at 10^4 two parts
 #: run 1.6x faster on two threads and as fast as one part on one; at 10^3 they gain nothing
 PARTITION_FROM = 10_000
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN and infinities are refused in every field: no bound can be checked against them
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class SceneConfig(_Section):
@@ -175,6 +188,7 @@ class RunConfig(_Section):
         if not self.contact_time > 0.0:
             raise ValueError(f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
                              "gives no resolvable contact time")
+        self._check_representable()
         limit = self.stability_limit
         if self.numerics.check_stability and self.dt_over_tc > limit:
             raise ValueError(
@@ -183,6 +197,30 @@ class RunConfig(_Section):
                 f"K2 = {self.particles.k2:.4g} N/m between two free disks): use dt <= "
                 f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false")
         return self
+
+    def _check_representable(self) -> None:
+        """Refuse configs whose derived quantities or arrays a worker cannot hold."""
+        m_top = self.top_mass
+        if not (math.isfinite(m_top) and m_top >= sys.float_info.min):
+            raise ValueError(
+                f"drive.overburden = {self.drive.overburden:g} Pa gives a top-block mass m_top = "
+                f"P W d^2 / g = {m_top:g} kg, which is not a positive finite number")
+        for name, value in (("contact time", self.contact_time), ("dt/t_c", self.dt_over_tc),
+                            ("top-block contact time", self.contact_time_for(self.block_reduced_mass))):
+            if not (math.isfinite(value) and value >= sys.float_info.min):
+                raise ValueError(f"the {name} of this config is {value:g}: not a positive finite "
+                                 "number (check particles.mass, k_load and numerics.dt)")
+        bins = self.ceiling_d / self.run.profile_bin
+        if not bins <= MAX_RUN_BYTES / BYTES_PER_BIN:
+            raise ValueError(f"run.profile_bin = {self.run.profile_bin:g} d gives {bins:.3g} profile "
+                             f"bins up to the ceiling at {self.ceiling_d:g} d, beyond what a run can hold")
+        need = self.memory_bytes
+        if need > MAX_RUN_BYTES:
+            raise ValueError(
+                f"this run needs about {need / 2**30:.3g} GiB of memory ({self.n_free} free disks, "
+                f"{self.profile_bins} profile bins x {self.n_intervals} intervals), more than the "
+                f"{MAX_RUN_BYTES / 2**30:g} GiB a run may use: fewer disks or intervals, or a "
+                "coarser run.profile_bin")
 
     # --- derived values ---------------------------------------------------------------------
     @property
@@ -225,10 +263,37 @@ class RunConfig(_Section):
         return self.numerics.dt / self.contact_time
 
     @property
+    def block_reduced_mass(self) -> float:
+        """Reduced mass of a free disk against the top block, m m_top / (m + m_top) [kg]."""
+        m, m_top = self.particles.mass, self.top_mass
+        return m * m_top / (m + m_top)
+
+    @property
     def stability_limit(self) -> float:
-        """Largest dt/t_c: omega_max dt = 2 for K2 and mu = m/2 (Verlet's linear limit) [-]."""
-        omega = math.sqrt(self.particles.k2 / (0.5 * self.particles.mass))
+        """Largest dt/t_c: omega_max dt = 2 for K2 and the lightest contact's reduced mass,
+        mu = m/2 between free disks unless the top block is lighter (Verlet's linear limit) [-]."""
+        mu = min(0.5 * self.particles.mass, self.block_reduced_mass)
+        omega = math.sqrt(self.particles.k2 / mu)
         return 2.0 / omega / self.contact_time
+
+    @property
+    def ceiling_d(self) -> float:
+        """Height of the top row above which the block has flown off [d]."""
+        if self.numerics.max_flow_depth is not None:
+            return self.numerics.max_flow_depth
+        return 4.0 * (self.scene.rows + 1)
+
+    @property
+    def profile_bins(self) -> int:
+        """Number of y-profile bins, covering the floor up to the ceiling [-]."""
+        return int(math.ceil(self.ceiling_d / self.run.profile_bin))
+
+    @property
+    def memory_bytes(self) -> float:
+        """Estimated memory of the run in a worker: state, list, run record [bytes]."""
+        bins, n = self.ceiling_d / self.run.profile_bin, self.n_intervals
+        return (BYTES_PER_DISK * self.n_free + BYTES_PER_WALL_DISK * 2 * self.scene.width
+                + bins * (BYTES_PER_BIN + BYTES_PER_BIN_INTERVAL * n) + BYTES_PER_INTERVAL * n)
 
     @property
     def expected_steps(self) -> float:

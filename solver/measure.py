@@ -66,6 +66,11 @@ def interval_measurements(sums: np.ndarray, params: np.ndarray, d_kinetic: float
     }
 
 
+def profile_centres(n_bins: int, params: np.ndarray) -> np.ndarray:
+    """Heights of the y-profile bin centres above the floor row [d]."""
+    return (np.arange(n_bins) + 0.5) * params[P_BIN_H] / params[P_D]
+
+
 def interval_profiles(profile: np.ndarray, params: np.ndarray, sample_time: float) -> dict:
     """y-profiles: bin centre [d], solid (area) fraction, mean vx [m/s], granular temperature
     T = (<vx^2> - <vx>^2 + <vy^2> - <vy>^2) / 2 [m^2/s^2]; NaN where no disk was seen."""
@@ -83,7 +88,7 @@ def interval_profiles(profile: np.ndarray, params: np.ndarray, sample_time: floa
     mean_vx[empty] = np.nan
     temp[empty] = np.nan
     return {
-        "y_d": (np.arange(n_bins) + 0.5) * bin_h / d,
+        "y_d": profile_centres(n_bins, params),
         "solid_fraction": solid,
         "mean_vx": mean_vx,
         "granular_temperature": np.maximum(temp, 0.0, where=~empty, out=temp),

@@ -64,7 +64,7 @@ def make_params(config: RunConfig) -> np.ndarray:
     prm[P_INTEGRATOR] = INT_VERLET if config.numerics.integrator == "verlet" else INT_SNOFLO1988
     prm[P_FREE_FLIGHT] = 1.0 if config.numerics.free_flight else 0.0
     prm[P_OVERLAP_MAX] = config.numerics.overlap_limit * d
-    prm[P_Y_CEILING] = ceiling_d(config) * d
+    prm[P_Y_CEILING] = config.ceiling_d * d
     prm[P_PROFILE_DT] = config.run.profile_every
     prm[P_BIN_H] = config.run.profile_bin * d
     prm[P_SKIN] = config.numerics.skin * d
@@ -72,18 +72,6 @@ def make_params(config: RunConfig) -> np.ndarray:
     prm[P_X_FLOOR] = 0.0
     prm[P_PARTS] = config.partitions
     return prm
-
-
-def ceiling_d(config: RunConfig) -> float:
-    """Height of the top row above which the block has flown off [d]."""
-    if config.numerics.max_flow_depth is not None:
-        return config.numerics.max_flow_depth
-    return 4.0 * (config.scene.rows + 1)
-
-
-def profile_bins(config: RunConfig) -> int:
-    """Number of y-profile bins, covering the floor up to the ceiling."""
-    return int(np.ceil(ceiling_d(config) / config.run.profile_bin))
 
 
 def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -132,4 +120,4 @@ def initial_state(config: RunConfig) -> SolverState:
         counters=np.zeros(N_COUNTERS, dtype=np.int64), pair_i=pair_i, pair_j=pair_j,
         pair_hist=empty_history(len(pair_i)), n_pairs=np.array([n_pairs], dtype=np.int64),
         ref_pos=pos.copy(), sums=np.zeros(N_SUMS),
-        profile=np.zeros((profile_bins(config), N_PROFILE)))
+        profile=np.zeros((config.profile_bins, N_PROFILE)))

@@ -1,12 +1,21 @@
 """The results file of a run (HDF5, readable with plain h5py; layout in docs/storage.md).
 
-/ attrs: config (JSON), config_hash, version, status, wall_time [s], error
-/intervals/<measurement>  (n,) one value per completed interval, plus t_start and t_end
+/ attrs: config (JSON), config_hash, version, status, wall_time [s], error,
+         intervals_capacity, committed_intervals
+/intervals/<measurement>  (capacity,) one value per interval, plus t_start and t_end
 /profiles/y_d             (bins,) bin centres [d]
-/profiles/<profile>       (n, bins) one profile per completed interval
+/profiles/<profile>       (capacity, bins) one profile per interval
 
-The file is rewritten whole and replaced atomically after every interval, so a reader
-never sees a half-written file and a crash leaves the last complete version.
+Rows 0 .. committed_intervals - 1 are the completed intervals; the rest of a running run's
+file is NaN (-1 in the integer columns). A finished (completed or failed) file holds exactly
+its committed rows.
+
+Appending is O(1) per interval and crash-safe without rewriting the file: every dataset is
+allocated whole (contiguous, early) when the file is created, so an append writes only raw
+rows in place and then, after a flush, the committed-row counter (a fixed-size attribute
+written in place). No HDF5 structure changes after creation; a process killed at any
+moment leaves a file that opens with every committed row. Creating the file, and ending a
+sitting (status, error, trimmed to its rows), replace it atomically.
 """
 from __future__ import annotations
 
@@ -17,43 +26,144 @@ import h5py
 import numpy as np
 
 from solver.measure import MEASUREMENTS, PROFILES
-from .atomic import atomic_path
+from .atomic import atomic_path, fsync_path
 
 RESULTS_NAME = "results.h5"
 INTERVAL_COLUMNS = ("t_start", "t_end", *MEASUREMENTS)
+INTEGER_COLUMNS = ("steps", "jumps")
+LAYOUT = "preallocated-1"
 
 
-def write_results(run_dir: Path, meta: dict, intervals: list[dict], profiles: list[dict]) -> Path:
-    """Write results.h5 atomically: temporary file, fsync, rename, fsync of the directory."""
-    final = Path(run_dir) / RESULTS_NAME
-    with atomic_path(final) as tmp:
-        with h5py.File(tmp, "w") as f:
-            for key, value in meta.items():
-                f.attrs[key] = value if not isinstance(value, (dict, list)) else json.dumps(value)
-            g = f.create_group("intervals")
-            for col in INTERVAL_COLUMNS:
-                dtype = np.int64 if col in ("steps", "jumps") else np.float64
-                g.create_dataset(col, data=np.array([row[col] for row in intervals], dtype=dtype))
-            p = f.create_group("profiles")
-            if profiles:
-                p.create_dataset("y_d", data=profiles[0]["y_d"])
-                for name in PROFILES:
-                    p.create_dataset(name, data=np.array([pr[name] for pr in profiles]))
-    return final
+def _early(shape: tuple, dtype, fill) -> dict:
+    """create_dataset arguments for a contiguous dataset allocated (and filled) at once."""
+    dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
+    return {"shape": shape, "dtype": dtype, "fillvalue": fill, "dcpl": dcpl}
+
+
+def _set_meta(f: h5py.File, meta: dict) -> None:
+    for key, value in meta.items():
+        f.attrs[key] = value if not isinstance(value, (dict, list)) else json.dumps(value)
+
+
+def _write_rows(f: h5py.File, start: int, rows: list[dict], profiles: list[dict]) -> None:
+    stop = start + len(rows)
+    if not rows:
+        return
+    for col in INTERVAL_COLUMNS:
+        dtype = np.int64 if col in INTEGER_COLUMNS else np.float64
+        f["intervals"][col][start:stop] = np.array([row[col] for row in rows], dtype=dtype)
+    for name in PROFILES:
+        f["profiles"][name][start:stop] = np.array([pr[name] for pr in profiles])
+
+
+def _create(path: Path, meta: dict, capacity: int, y_d: np.ndarray,
+            rows: list[dict], profiles: list[dict]) -> None:
+    with h5py.File(path, "w") as f:
+        _set_meta(f, meta)
+        f.attrs["layout"] = LAYOUT
+        f.attrs["intervals_capacity"] = np.int64(capacity)
+        f.attrs["committed_intervals"] = np.int64(0)
+        g = f.create_group("intervals")
+        for col in INTERVAL_COLUMNS:
+            if col in INTEGER_COLUMNS:
+                g.create_dataset(col, **_early((capacity,), np.int64, -1))
+            else:
+                g.create_dataset(col, **_early((capacity,), np.float64, np.nan))
+        p = f.create_group("profiles")
+        p.create_dataset("y_d", data=np.asarray(y_d, dtype=np.float64))
+        for name in PROFILES:
+            p.create_dataset(name, **_early((capacity, len(y_d)), np.float64, np.nan))
+        _write_rows(f, 0, rows, profiles)
+        f.attrs.modify("committed_intervals", np.int64(len(rows)))
+
+
+class ResultsFile:
+    """results.h5 of one sitting of a run: opened (or made) at its start, appended to at
+    each interval end, finished at its end. Every method writes durably before returning."""
+
+    def __init__(self, run_dir: Path, meta: dict, capacity: int, y_d: np.ndarray,
+                 rows: list[dict], profiles: list[dict]):
+        """Hold exactly `rows` (the checkpoint's completed intervals) with status `meta['status']`.
+
+        The existing file is reused when it is a running, appendable file of this config and
+        capacity: rows it lacks are written, rows beyond the checkpoint's are uncounted (the
+        run computes them again, bit for bit). Otherwise it is made anew."""
+        self.path = Path(run_dir) / RESULTS_NAME
+        self.capacity = capacity
+        self.committed = len(rows)
+        if not self._reusable(meta):
+            with atomic_path(self.path) as tmp:
+                _create(tmp, meta, capacity, y_d, rows, profiles)
+            return
+        with h5py.File(self.path, "r+", locking=False) as f:
+            held = int(f.attrs["committed_intervals"])
+            if held < self.committed:
+                _write_rows(f, held, rows[held:], profiles[held:])
+                f.flush()
+            f.attrs.modify("committed_intervals", np.int64(self.committed))
+            f.attrs.modify("wall_time", float(meta["wall_time"]))
+            f.flush()
+        fsync_path(self.path)
+
+    def _reusable(self, meta: dict) -> bool:
+        if not self.path.exists() or meta["status"] != "running":
+            return False
+        try:
+            with h5py.File(self.path, "r", locking=False) as f:
+                a = f.attrs
+                return (a.get("layout") == LAYOUT and a.get("status") == "running"
+                        and a.get("config_hash") == meta["config_hash"]
+                        and int(a["intervals_capacity"]) == self.capacity)
+        except (OSError, KeyError):  # damaged or foreign: made anew from the checkpoint
+            return False
+
+    def append(self, row: dict, profile: dict, wall_time: float) -> None:
+        """Write one completed interval, then count it."""
+        k = self.committed
+        if k >= self.capacity:
+            raise ValueError(f"{self.path}: all {self.capacity} interval rows are written")
+        with h5py.File(self.path, "r+", locking=False) as f:
+            _write_rows(f, k, [row], [profile])
+            f.flush()
+            f.attrs.modify("committed_intervals", np.int64(k + 1))
+            f.attrs.modify("wall_time", float(wall_time))
+            f.flush()
+        fsync_path(self.path)
+        self.committed = k + 1
+
+    def finish(self, status: str, error: str, wall_time: float) -> None:
+        """Set the final status and error and trim the datasets to the committed rows."""
+        with atomic_path(self.path) as tmp:
+            with h5py.File(self.path, "r", locking=False) as src, h5py.File(tmp, "w") as dst:
+                for key, value in src.attrs.items():
+                    dst.attrs[key] = value
+                n = self.committed
+                for group in ("intervals", "profiles"):
+                    g = dst.create_group(group)
+                    for name, ds in src[group].items():
+                        g.create_dataset(name, data=ds[()] if name == "y_d" else ds[:n])
+                dst.attrs["status"] = status
+                dst.attrs["error"] = error
+                dst.attrs["wall_time"] = float(wall_time)
+                dst.attrs["intervals_capacity"] = np.int64(n)
+                dst.attrs["committed_intervals"] = np.int64(n)
 
 
 def read_results(run_dir: Path) -> dict:
-    """{'meta': {...}, 'intervals': [row, ...], 'profiles': {name: array}} of a run directory."""
+    """{'meta': {...}, 'intervals': [row, ...], 'profiles': {name: array}} of a run directory
+    (committed rows only; files written before the counter hold only committed rows)."""
     path = Path(run_dir) / RESULTS_NAME
     if not path.exists():
         raise FileNotFoundError(f"{run_dir}: no {RESULTS_NAME} (has the run started?)")
-    with h5py.File(path, "r") as f:
+    with h5py.File(path, "r", locking=False) as f:
         meta = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        n = int(meta.get("committed_intervals", len(f["intervals"]["t_start"])))
         if "config" in meta:
             meta["config"] = json.loads(meta["config"])
-        cols = {c: f["intervals"][c][()] for c in INTERVAL_COLUMNS}
-        n = len(cols["t_start"])
-        intervals = [{c: (int(cols[c][k]) if c in ("steps", "jumps") else float(cols[c][k]))
+        cols = {c: f["intervals"][c][:n] for c in INTERVAL_COLUMNS}
+        intervals = [{c: (int(cols[c][k]) if c in INTEGER_COLUMNS else float(cols[c][k]))
                       for c in INTERVAL_COLUMNS} for k in range(n)]
-        profiles = {name: f["profiles"][name][()] for name in f["profiles"]}
+        profiles = {name: (f["profiles"][name][()] if name == "y_d" else f["profiles"][name][:n])
+                    for name in f["profiles"]}
     return {"meta": meta, "intervals": intervals, "profiles": profiles}

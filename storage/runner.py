@@ -14,11 +14,12 @@ from pathlib import Path
 
 from solver.config import RunConfig
 from solver.failures import SolverFailure
+from solver.measure import profile_centres
 from solver.run import ProgressFn, Simulation
 from solver.schedule import Boundary
 from .background import OrderedWriter
 from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest
-from .results import write_results
+from .results import ResultsFile
 from .rundir import package_version, read_config, write_config
 from .trajectory import TrajectoryWriter
 
@@ -42,6 +43,7 @@ class _DirectoryRun:
         self.checkpoints = CheckpointWriter(run_dir)
         self.writer = OrderedWriter()
         self.trajectory = None
+        self.results: ResultsFile | None = None  # opened on the writer thread
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.run.snapshot_every is not None:
             self.trajectory = TrajectoryWriter(run_dir, config.n_free, package_version(),
@@ -57,11 +59,24 @@ class _DirectoryRun:
                 "config_hash": self.config.content_hash(), "version": package_version(),
                 "status": status, "error": error, "wall_time": self.wall_time()}
 
-    def write_results(self, status: str, error: str = "") -> None:
-        """Queue the results file as the record stands now."""
+    def open_results(self) -> None:
+        """Queue the results file as the checkpoint's record stands (start of a sitting)."""
         rows = [iv["measurements"] for iv in self.sim.record.intervals]
         profiles = [iv["profiles"] for iv in self.sim.record.intervals]
-        self.writer.submit(write_results, self.dir, self.meta(status, error), rows, profiles)
+        y_d = profile_centres(self.sim.state.profile.shape[0], self.sim.params)
+        self.writer.submit(self._open_results, self.meta("running"), rows, profiles, y_d)
+
+    def _open_results(self, meta, rows, profiles, y_d) -> None:
+        self.results = ResultsFile(self.dir, meta, self.config.n_intervals, y_d, rows, profiles)
+
+    def append_results(self) -> None:
+        """Queue the interval just closed."""
+        last = self.sim.record.intervals[-1]
+        self.writer.submit(lambda row, prof, wall: self.results.append(row, prof, wall),
+                           last["measurements"], last["profiles"], self.wall_time())
+
+    def finish_results(self, status: str, error: str = "") -> None:
+        self.writer.submit(lambda wall: self.results.finish(status, error, wall), self.wall_time())
 
     def _snapshot(self) -> None:
         s, p = self.sim.state, self.sim.params
@@ -79,14 +94,15 @@ class _DirectoryRun:
                 "version": package_version(), "wall_time": self.wall_time(),
                 "snapshot_frames": self.frames})
         if boundary.interval_end:
-            self.write_results("completed" if sim.done else "running")
+            self.append_results()
 
     def run(self, progress: ProgressFn | None) -> dict:
         try:
-            self.write_results("completed" if self.sim.done else "running")
+            self.open_results()
             self.sim.run(progress, self.on_boundary)
+            self.finish_results("completed")
         except SolverFailure as failure:
-            self.write_results("failed", str(failure))
+            self.finish_results("failed", str(failure))
             raise
         finally:
             try:

@@ -224,22 +224,22 @@ def test_partial_run_summary_shows_completed_intervals(tmp_path):
     run_dir = tmp_path / "partial"
     cfg = config()
 
-    import storage.runner as runner
-    real = runner.write_results
+    import storage.results as results
+    real = results.ResultsFile.append
     count = {"n": 0}
 
-    def stop_after_two(*a, **k):
-        real(*a, **k)
+    def stop_after_two(self, *a, **k):
+        real(self, *a, **k)
         count["n"] += 1
-        if count["n"] == 3:  # the initial write, then two interval ends
+        if count["n"] == 2:  # two interval ends
             raise KeyboardInterrupt
 
-    runner.write_results = stop_after_two
+    results.ResultsFile.append = stop_after_two
     try:
         with pytest.raises(KeyboardInterrupt):
             run_to_directory(cfg, run_dir)
     finally:
-        runner.write_results = real
+        results.ResultsFile.append = real
     text = _render_summary(run_dir, "table")
     assert "status: running" in text and "0.1-0.2 s" in text and "0.2-0.3 s" not in text
 

@@ -1,15 +1,30 @@
 """From registry rows and configs to API bodies, and the admission checks of a config."""
 from __future__ import annotations
 
+import math
+
 from fastapi import HTTPException, status
 
 from solver.config import RunConfig
-from ..registry import Registry
+from ..registry import QueueFull
 from ..settings import Settings
 from .schemas import Estimate, RunPublic
 
-#: measured cost of one step: fixed part plus a part per free disk [s] (bench/solver_speed)
-STEP_COST = (55e-9, 14e-9)
+#: measured cost of one step on one core (bench/results/solver_speed.json, scaling.json):
+#: a fixed part, plus a part per free disk that grows as the state leaves the caches —
+#: (free disks, ns per particle-step), interpolated in log(disks), flat beyond the ends
+STEP_FIXED_S = 55e-9
+PARTICLE_STEP_NS = ((1e3, 16.4), (1e4, 20.7), (1e5, 33.0))
+#: output sizes (docs/storage.md): one snapshot frame per disk (position and velocity, 3-D
+#: float64), per checkpointed disk (bench/results/checkpoints.json), one results row beside
+#: its profiles, one HDF5 file's fixed overhead [bytes]
+SNAPSHOT_BYTES_PER_DISK = 48
+CHECKPOINT_BYTES_PER_DISK = 355
+RESULTS_BYTES_PER_ROW = 8 * 24
+RECORD_JSON_BYTES_PER_ROW = 700
+FILE_OVERHEAD_BYTES = 64 * 1024
+PROFILE_NAMES = 3
+CHECKPOINTS_KEPT = 2
 
 
 def run_public(row: dict) -> RunPublic:
@@ -23,19 +38,73 @@ def run_public(row: dict) -> RunPublic:
                      finished_at=row["finished_at"])
 
 
+def seconds_per_step(n_free: int) -> float:
+    """Expected wall time of one step of n_free disks on one core [s]."""
+    grid = PARTICLE_STEP_NS
+    x = math.log10(max(n_free, 1))
+    lo, hi = grid[0], grid[-1]
+    if x <= math.log10(lo[0]):
+        ns = lo[1]
+    elif x >= math.log10(hi[0]):
+        ns = hi[1]
+    else:
+        for (n0, c0), (n1, c1) in zip(grid, grid[1:]):
+            if x <= math.log10(n1):
+                f = (x - math.log10(n0)) / (math.log10(n1) - math.log10(n0))
+                ns = c0 + f * (c1 - c0)
+                break
+    return STEP_FIXED_S + ns * 1e-9 * n_free
+
+
+def output_bytes(config: RunConfig) -> dict[str, float]:
+    """Bytes the run leaves in its directory, by file."""
+    n, bins, disks = config.n_intervals, config.profile_bins, config.n_free
+    profile_row = PROFILE_NAMES * 8 * bins
+    results = FILE_OVERHEAD_BYTES + n * (RESULTS_BYTES_PER_ROW + profile_row)
+    checkpoint = (FILE_OVERHEAD_BYTES + CHECKPOINT_BYTES_PER_DISK * disks
+                  + 8 * 5 * bins + n * (RECORD_JSON_BYTES_PER_ROW + profile_row))
+    snapshots = 0.0
+    if config.run.snapshot_every is not None:
+        frames = math.floor(config.run.duration / config.run.snapshot_every) + 1
+        snapshots = FILE_OVERHEAD_BYTES + frames * (SNAPSHOT_BYTES_PER_DISK * disks + 64)
+    return {"results": float(results), "checkpoints": float(CHECKPOINTS_KEPT * checkpoint),
+            "snapshots": float(snapshots)}
+
+
 def estimate(config: RunConfig) -> Estimate:
-    per_step = STEP_COST[0] + STEP_COST[1] * config.n_free
+    """What a run will cost: steps, wall time on one core, memory, output."""
+    out = output_bytes(config)
     return Estimate(steps=config.expected_steps, t_c=config.contact_time,
-                    dt_over_tc=config.dt_over_tc, wall_seconds=config.expected_steps * per_step)
+                    dt_over_tc=config.dt_over_tc,
+                    wall_seconds=config.expected_steps * seconds_per_step(config.n_free),
+                    memory_bytes=config.memory_bytes, output_bytes=sum(out.values()),
+                    output_bytes_by_file=out)
 
 
-def _reject(loc: list, msg: str) -> HTTPException:
-    return HTTPException(422,
-                         [{"loc": ["body", *loc], "msg": msg, "type": "value_error.limit"}])
+def total(estimates: list[Estimate]) -> Estimate:
+    """The sum of several runs' estimates (a sweep); memory is the largest one's."""
+    by_file: dict[str, float] = {}
+    for e in estimates:
+        for k, v in e.output_bytes_by_file.items():
+            by_file[k] = by_file.get(k, 0.0) + v
+    return Estimate(steps=sum(e.steps for e in estimates),
+                    t_c=min(e.t_c for e in estimates),
+                    dt_over_tc=max(e.dt_over_tc for e in estimates),
+                    wall_seconds=sum(e.wall_seconds for e in estimates),
+                    memory_bytes=max(e.memory_bytes for e in estimates),
+                    output_bytes=sum(e.output_bytes for e in estimates), output_bytes_by_file=by_file)
 
 
-def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> None:
-    """Refuse configs beyond the service's caps (422, naming the field and the cap)."""
+def _reject(loc: list, msg: str, cost: Estimate | None = None) -> HTTPException:
+    error = {"loc": ["body", *loc], "msg": msg, "type": "value_error.limit"}
+    if cost is not None:
+        error["estimate"] = cost.model_dump()
+    return HTTPException(422, [error])
+
+
+def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Estimate:
+    """Refuse configs beyond the service's caps (422, naming the field, the cap and the
+    estimate); returns the estimate of an admitted config."""
     loc = loc or []
     if config.n_free > settings.max_disks:
         raise _reject([*loc, "scene"], f"{config.n_free} free disks exceed this service's cap "
@@ -46,11 +115,25 @@ def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Non
     if config.expected_steps > settings.max_steps:
         raise _reject([*loc, "numerics", "dt"], f"{config.expected_steps:.3g} steps exceed the "
                                                 f"cap of {settings.max_steps:.3g}")
+    cost = estimate(config)
+    admit_cost(cost, settings, loc)
+    return cost
 
 
-def check_queue(registry: Registry, settings: Settings, adding: int) -> None:
-    """429 when the queue would pass its cap."""
-    queued = registry.count("queued")
-    if queued + adding > settings.max_queued:
-        raise HTTPException(status.HTTP_429_TOO_MANY_REQUESTS,
-                            f"queue full: {queued} queued, cap {settings.max_queued}")
+def admit_cost(cost: Estimate, settings: Settings, loc: list) -> None:
+    """422 when the estimated wall time or output passes the service's caps."""
+    if cost.wall_seconds > settings.max_wall_seconds:
+        raise _reject(loc or ["run", "duration"],
+                      f"estimated wall time {cost.wall_seconds:.3g} s ({cost.steps:.3g} steps) "
+                      f"exceeds this service's cap of {settings.max_wall_seconds:.3g} s",
+                      cost)
+    if cost.output_bytes > settings.max_output_bytes:
+        parts = ", ".join(f"{k} {v:.3g}" for k, v in cost.output_bytes_by_file.items() if v)
+        raise _reject(loc or ["run"], f"estimated output {cost.output_bytes:.3g} bytes ({parts}) "
+                                      f"exceeds this service's cap of {settings.max_output_bytes:.3g} bytes",
+                      cost)
+
+
+def queue_full(err: QueueFull) -> HTTPException:
+    """The 429 of a submit or resume that would pass the queue's cap."""
+    return HTTPException(status.HTTP_429_TOO_MANY_REQUESTS, str(err), headers={"Retry-After": "10"})

@@ -41,11 +41,13 @@ RegistryDep = Annotated[Registry, Depends(get_registry)]
 
 async def require_token(settings: SettingsDep,
                         authorization: Annotated[str | None, Header()] = None) -> None:
-    """With SNOFLO_TOKEN set, mutating endpoints need `Authorization: Bearer <token>`."""
+    """With SNOFLO_TOKEN set, mutating endpoints need `Authorization: Bearer <token>`
+    (the scheme name in any case, RFC 9110 section 11.1)."""
     if settings.token is None:
         return
-    expected = f"Bearer {settings.token}"
-    if authorization is None or not secrets.compare_digest(authorization.encode(), expected.encode()):
+    scheme, _, given = (authorization or "").strip().partition(" ")
+    if scheme.lower() != "bearer" or not secrets.compare_digest(
+            given.strip().encode("utf-8", "surrogateescape"), settings.token.encode()):
         raise HTTPException(status.HTTP_401_UNAUTHORIZED, "missing or wrong bearer token",
                             headers={"WWW-Authenticate": "Bearer"})
 

@@ -1,6 +1,7 @@
 """The FastAPI application: runs, sweeps, health; OpenAPI at /docs."""
 from __future__ import annotations
 
+import asyncio
 import gc
 from contextlib import asynccontextmanager
 
@@ -9,12 +10,18 @@ from fastapi.responses import JSONResponse
 
 from storage.rundir import package_version
 from ..settings import Settings, get_settings
+from . import errors
 from .deps import current_settings
 from .routes import health, runs, sweeps
 
 
 class BodyLimit:
-    """ASGI middleware: 413 for request bodies above the settings' max_request_bytes."""
+    """ASGI middleware: the whole request body read before the app sees it.
+
+    413 for a body above the settings' max_request_bytes, whether it declares its length or
+    comes chunked; 408 for one that does not arrive within body_timeout_seconds. Both close
+    the connection, whose unread rest would otherwise be taken for the next request.
+    """
 
     def __init__(self, app, settings: Settings | None):
         self.app = app
@@ -23,34 +30,55 @@ class BodyLimit:
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        limit = (self.settings or get_settings()).max_request_bytes
-        headers = dict(scope.get("headers") or [])
-        declared = headers.get(b"content-length")
+        settings = self.settings or get_settings()
+        limit = settings.max_request_bytes
+        declared = dict(scope.get("headers") or []).get(b"content-length")
         if declared is not None and declared.isdigit() and int(declared) > limit:
-            return await _too_large(limit)(scope, receive, send)
-        seen = 0
-
-        async def counted():
-            nonlocal seen
-            message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > limit:
-                    raise _BodyTooLarge
-            return message
-
+            return await _refuse(413, f"request body exceeds {limit} bytes")(scope, receive, send)
         try:
-            return await self.app(scope, counted, send)
+            body, disconnected = await asyncio.wait_for(_read_body(receive, limit),
+                                                        settings.body_timeout_seconds)
         except _BodyTooLarge:
-            return await _too_large(limit)(scope, receive, send)
+            return await _refuse(413, f"request body exceeds {limit} bytes")(scope, receive, send)
+        except TimeoutError:
+            return await _refuse(408, "request body not received within "
+                                      f"{settings.body_timeout_seconds:g} s")(scope, receive, send)
+        replayed = False
+
+        async def replay():
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                if disconnected:
+                    return {"type": "http.disconnect"}
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+
+        return await self.app(scope, replay, send)
 
 
 class _BodyTooLarge(Exception):
     pass
 
 
-def _too_large(limit: int) -> JSONResponse:
-    return JSONResponse({"detail": f"request body exceeds {limit} bytes"}, status_code=413)
+async def _read_body(receive, limit: int) -> tuple[bytes, bool]:
+    """(body, client disconnected) of a request; _BodyTooLarge past `limit` bytes."""
+    parts, seen = [], 0
+    while True:
+        message = await receive()
+        if message["type"] == "http.disconnect":
+            return b"".join(parts), True
+        chunk = message.get("body", b"")
+        seen += len(chunk)
+        if seen > limit:
+            raise _BodyTooLarge
+        parts.append(chunk)
+        if not message.get("more_body", False):
+            return b"".join(parts), False
+
+
+def _refuse(code: int, detail: str) -> JSONResponse:
+    return JSONResponse({"detail": detail}, status_code=code, headers={"connection": "close"})
 
 
 @asynccontextmanager
@@ -73,6 +101,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(sweeps.router)
     app.include_router(health.router)
     app.add_middleware(BodyLimit, settings=settings)
+    errors.install(app)
     if settings is not None:
         app.dependency_overrides[current_settings] = lambda: settings
     return app

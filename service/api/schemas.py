@@ -11,6 +11,10 @@ class Estimate(BaseModel):
     t_c: float = Field(description="binary contact time of two free disks [s]")
     dt_over_tc: float
     wall_seconds: float = Field(description="expected wall time on one core [s]")
+    memory_bytes: float = Field(description="expected memory of the run in its worker [bytes]")
+    output_bytes: float = Field(description="expected size of the run's files [bytes]")
+    output_bytes_by_file: dict[str, float] = Field(
+        description="the same by file: results, checkpoints (the two kept), snapshots [bytes]")
 
 
 class RunCreated(BaseModel):
@@ -43,12 +47,12 @@ class RunsPublic(BaseModel):
 
 
 class ResumeRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     duration: float | None = Field(None, gt=0, description="extend the run to this duration [s]")
 
 
 class SweepCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     base: RunConfig = Field(default_factory=RunConfig)
     vary: dict[str, list[float | int | str | bool]] = Field(
         description="dotted config fields and the values to take, e.g. {'drive.overburden': [2000, 40000]}")
@@ -58,6 +62,7 @@ class SweepCreate(BaseModel):
 class SweepCreated(BaseModel):
     id: str
     runs: list[str]
+    estimate: Estimate = Field(description="the sweep's runs together (memory: the largest run)")
 
 
 class SweepPublic(BaseModel):

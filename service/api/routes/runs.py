@@ -12,7 +12,8 @@ from storage.results import RESULTS_NAME
 from storage.summary import load_summary
 from ...executor import config_from_row
 from ...jobs import RESUMABLE, JobStatus
-from ..convert import admit, check_queue, estimate, run_public
+from ...registry import QueueFull
+from ..convert import admit, queue_full, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
 from ..schemas import ResumeRequest, RunCreated, RunPublic, RunsPublic
 
@@ -29,14 +30,20 @@ def _row(registry, run_id: str) -> dict:
 @router.post("", status_code=status.HTTP_201_CREATED, response_model=RunCreated, dependencies=Mutating)
 def submit_run(config: RunConfig, registry: RegistryDep, settings: SettingsDep, response: Response,
                force: bool = False) -> RunCreated:
-    """Queue a run; the same config returns the existing run unless `force`."""
-    admit(config, settings)
-    check_queue(registry, settings, 1)
-    row, created = registry.submit(canonical_json(config), config.content_hash(),
-                                   config.run.duration, settings.max_attempts, force)
+    """Queue a run; the same config returns the existing run (200) unless `force`.
+
+    The response carries the run's estimate: wall time, memory and output; a config whose
+    estimate passes the service's caps is refused (422) with it."""
+    cost = admit(config, settings)
+    try:
+        row, created = registry.submit(canonical_json(config), config.content_hash(),
+                                       config.run.duration, settings.max_attempts, force,
+                                       max_queued=settings.max_queued)
+    except QueueFull as err:
+        raise queue_full(err) from None
     if not created:
         response.status_code = status.HTTP_200_OK
-    return RunCreated(id=row["id"], status=row["status"], created=created, estimate=estimate(config))
+    return RunCreated(id=row["id"], status=row["status"], created=created, estimate=cost)
 
 
 @router.get("", response_model=RunsPublic)
@@ -100,8 +107,11 @@ def resume_run(run_id: RunId, registry: RegistryDep, settings: SettingsDep,
             raise HTTPException(422, [{
                 "loc": ["body", "duration"], "type": "value_error", "msg": str(err)}]) from None
         admit(config, settings)
-    check_queue(registry, settings, 1)
-    row = registry.resume(run_id, canonical_json(config), config.content_hash(), config.run.duration)
+    try:
+        row = registry.resume(run_id, canonical_json(config), config.content_hash(),
+                              config.run.duration, max_queued=settings.max_queued)
+    except QueueFull as err:
+        raise queue_full(err) from None
     return run_public(row)
 
 

@@ -10,7 +10,8 @@ from solver.config import canonical_json
 from solver.summary import to_json
 from storage.summary import load_summary
 from ...sweeps import expand, table_rows, to_csv, to_markdown
-from ..convert import admit, check_queue, run_public
+from ...registry import QueueFull
+from ..convert import admit, admit_cost, queue_full, run_public, total
 from ..deps import Mutating, RegistryDep, SettingsDep, SweepId
 from ..schemas import SweepCreate, SweepCreated, SweepPublic
 
@@ -42,16 +43,19 @@ def submit_sweep(body: SweepCreate, registry: RegistryDep, settings: SettingsDep
     except ValueError as err:
         raise HTTPException(422, [{
             "loc": ["body", "vary"], "type": "value_error", "msg": str(err)}]) from None
-    for k, (_, config) in enumerate(combos):
-        admit(config, settings, ["vary", str(k)])
-    check_queue(registry, settings, len(combos))
-    members = []
-    for setting, config in combos:
-        row, _ = registry.submit(canonical_json(config), config.content_hash(), config.run.duration,
-                                 settings.max_attempts, body.force)
-        members.append((row["id"], setting))
+    costs = [admit(config, settings, ["vary", str(k)]) for k, (_, config) in enumerate(combos)]
+    cost = total(costs)
+    admit_cost(cost, settings, ["vary"])
+    try:
+        submitted = registry.submit_many(
+            [(canonical_json(c), c.content_hash(), c.run.duration) for _, c in combos],
+            settings.max_attempts, body.force, max_queued=settings.max_queued)
+    except QueueFull as err:
+        raise queue_full(err) from None
+    members = [(row["id"], setting) for (row, _), (setting, _) in zip(submitted, combos)]
     spec = {"base": body.base.model_dump(mode="json"), "vary": body.vary}
-    return SweepCreated(id=registry.create_sweep(spec, members), runs=[m[0] for m in members])
+    return SweepCreated(id=registry.create_sweep(spec, members), runs=[m[0] for m in members],
+                        estimate=cost)
 
 
 @router.get("/{sweep_id}", response_model=SweepPublic)
