@@ -194,7 +194,7 @@ class RunConfig(_Section):
             raise ValueError(
                 f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, above the "
                 f"{self.numerics.integrator} stability limit {limit:.3g} (omega_max dt < 2 for "
-                f"K2 = {self.particles.k2:.4g} N/m between two free disks): use dt <= "
+                f"K2 = {self.particles.k2:.4g} N/m {self._lightest_contact}): use dt <= "
                 f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false")
         return self
 
@@ -275,6 +275,12 @@ class RunConfig(_Section):
         mu = min(0.5 * self.particles.mass, self.block_reduced_mass)
         omega = math.sqrt(self.particles.k2 / mu)
         return 2.0 / omega / self.contact_time
+
+    @property
+    def _lightest_contact(self) -> str:
+        if self.block_reduced_mass < 0.5 * self.particles.mass:
+            return f"against the top block of {self.top_mass:.3g} kg"
+        return "between two free disks"
 
     @property
     def ceiling_d(self) -> float:

@@ -12,9 +12,10 @@ its committed rows.
 
 Appending is O(1) per interval and crash-safe without rewriting the file: every dataset is
 allocated whole (contiguous, early) when the file is created, so an append writes only raw
-rows in place and then, after a flush, the committed-row counter (a fixed-size attribute
-written in place). No HDF5 structure changes after creation; a process killed at any
-moment leaves a file that opens with every committed row. Creating the file, and ending a
+rows in place and then, after an fsync, the committed-row counter (a fixed-size attribute
+written in place), and fsyncs again. No HDF5 structure changes after creation; a process
+killed (or a machine stopped) at any moment leaves a file that opens with every committed
+row, and no counted row that was not written. Creating the file, and ending a
 sitting (status, error, trimmed to its rows), replace it atomically.
 """
 from __future__ import annotations
@@ -126,6 +127,7 @@ class ResultsFile:
         with h5py.File(self.path, "r+", locking=False) as f:
             _write_rows(f, k, [row], [profile])
             f.flush()
+            fsync_path(self.path)  # the row on the disk before the counter that counts it
             f.attrs.modify("committed_intervals", np.int64(k + 1))
             f.attrs.modify("wall_time", float(wall_time))
             f.flush()

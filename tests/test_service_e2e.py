@@ -21,10 +21,11 @@ from storage.runner import run_to_directory
 class Server:
     """`snoflo serve` in a subprocess, with short leases so that lost workers show quickly."""
 
-    def __init__(self, data_dir, workers=2, scheduler=None):
+    def __init__(self, data_dir, workers=2, scheduler=None, env=None):
         self.data_dir = data_dir
         self.port = free_port()
-        env = {**os.environ, "SNOFLO_LEASE_SECONDS": "2", "SNOFLO_HEARTBEAT_SECONDS": "0.2"}
+        env = {**os.environ, "SNOFLO_LEASE_SECONDS": "2", "SNOFLO_HEARTBEAT_SECONDS": "0.2",
+               **(env or {})}
         extra = ["--executor", "dask", "--scheduler", scheduler] if scheduler else []
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "service.cli", "serve", "--port", str(self.port),

@@ -20,13 +20,13 @@ log = logging.getLogger("snoflo.api")
 MAX_SHOWN = 200
 
 
-def safe_text(text: str) -> str:
-    """`text` with lone surrogates escaped (\\udXXX) and cut at MAX_SHOWN characters."""
+def safe_text(text: str, limit: int | None = None) -> str:
+    """`text` with lone surrogates escaped (\\udXXX), cut at `limit` characters if given."""
     try:
         text.encode("utf-8")
     except UnicodeEncodeError:
         text = text.encode("utf-8", "backslashreplace").decode("utf-8")
-    return text if len(text) <= MAX_SHOWN else text[:MAX_SHOWN] + "..."
+    return text if limit is None or len(text) <= limit else text[:limit] + "..."
 
 
 def json_safe(value):
@@ -58,7 +58,8 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
         entry = {"loc": json_safe(list(err.get("loc", ()))), "msg": json_safe(err.get("msg", "")),
                  "type": json_safe(err.get("type", "value_error"))}
         if "input" in err:
-            entry["input"] = json_safe(err["input"])
+            shown = json_safe(err["input"])
+            entry["input"] = safe_text(shown, MAX_SHOWN) if isinstance(shown, str) else shown
         errors.append(entry)
     return JSONResponse({"detail": errors}, status_code=422)
 

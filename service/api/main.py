@@ -19,8 +19,9 @@ class BodyLimit:
     """ASGI middleware: the whole request body read before the app sees it.
 
     413 for a body above the settings' max_request_bytes, whether it declares its length or
-    comes chunked; 408 for one that does not arrive within body_timeout_seconds. Both close
-    the connection, whose unread rest would otherwise be taken for the next request.
+    comes chunked; 408 for one that does not arrive within body_timeout_seconds. A body
+    refused before it was read whole closes the connection, whose unread rest would
+    otherwise be taken for the next request.
     """
 
     def __init__(self, app, settings: Settings | None):
@@ -38,8 +39,9 @@ class BodyLimit:
         try:
             body, disconnected = await asyncio.wait_for(_read_body(receive, limit),
                                                         settings.body_timeout_seconds)
-        except _BodyTooLarge:
-            return await _refuse(413, f"request body exceeds {limit} bytes")(scope, receive, send)
+        except _BodyTooLarge as err:
+            return await _refuse(413, f"request body exceeds {limit} bytes",
+                                 close=not err.drained)(scope, receive, send)
         except TimeoutError:
             return await _refuse(408, "request body not received within "
                                       f"{settings.body_timeout_seconds:g} s")(scope, receive, send)
@@ -58,7 +60,14 @@ class BodyLimit:
 
 
 class _BodyTooLarge(Exception):
-    pass
+    def __init__(self, drained: bool):
+        super().__init__()
+        self.drained = drained
+
+
+#: an oversize body is read on (and dropped) up to this many times the limit, so that the
+#: client, still sending, gets to read the 413; beyond it the connection is closed
+DRAIN_FACTOR = 16
 
 
 async def _read_body(receive, limit: int) -> tuple[bytes, bool]:
@@ -67,18 +76,27 @@ async def _read_body(receive, limit: int) -> tuple[bytes, bool]:
     while True:
         message = await receive()
         if message["type"] == "http.disconnect":
+            if seen > limit:
+                raise _BodyTooLarge(drained=False)
             return b"".join(parts), True
         chunk = message.get("body", b"")
         seen += len(chunk)
+        more = message.get("more_body", False)
         if seen > limit:
-            raise _BodyTooLarge
+            parts.clear()
+            if not more:
+                raise _BodyTooLarge(drained=True)
+            if seen > DRAIN_FACTOR * limit:
+                raise _BodyTooLarge(drained=False)
+            continue
         parts.append(chunk)
-        if not message.get("more_body", False):
+        if not more:
             return b"".join(parts), False
 
 
-def _refuse(code: int, detail: str) -> JSONResponse:
-    return JSONResponse({"detail": detail}, status_code=code, headers={"connection": "close"})
+def _refuse(code: int, detail: str, close: bool = True) -> JSONResponse:
+    return JSONResponse({"detail": detail}, status_code=code,
+                        headers={"connection": "close"} if close else None)
 
 
 @asynccontextmanager
