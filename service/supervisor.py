@@ -39,13 +39,12 @@ def local_pid(owner: str) -> int | None:
 
 def pid_alive(pid: int) -> bool:
     """Whether a process runs under this pid (a zombie, dead but not yet reaped, does not)."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rpartition(")")[2].split()[0] not in ("Z", "X")
-    except FileNotFoundError:
-        return False
-    except OSError:
-        pass
+    if os.path.isdir("/proc/self"):  # Linux: the process state tells zombies apart
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                return f.read().rpartition(")")[2].split()[0] not in ("Z", "X")
+        except FileNotFoundError:
+            return False
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

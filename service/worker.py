@@ -17,6 +17,7 @@ import signal
 import socket
 import sys
 import threading
+import time
 import uuid
 from pathlib import Path
 
@@ -55,7 +56,7 @@ def die_with_parent(parent: int, check_seconds: float = 0.5) -> None:
 
     def watch() -> None:
         while True:
-            threading.Event().wait(check_seconds)
+            time.sleep(check_seconds)
             if os.getppid() != parent:
                 log.warning("supervisor %d is gone; worker %d exits", parent, os.getpid())
                 os._exit(ORPHANED)
