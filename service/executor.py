@@ -118,7 +118,12 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
     A graceful stop gives the job back to the queue without using an attempt.
     """
     run_id = row["id"]
-    config = config_from_row(row)
+    try:
+        config = config_from_row(row)
+    except ValueError as err:  # stored by an older version whose checks were looser
+        reason = " ".join(str(err).split())[:500]
+        registry.finish(run_id, owner, JobStatus.failed, f"invalid config: {reason}")
+        return JobStatus.failed.value
     progress = Progress(row["sim_time"], config.run.duration)
     done = threading.Event()
     beat = threading.Thread(target=_heartbeat, daemon=True,

@@ -262,3 +262,12 @@ def test_the_bearer_scheme_is_case_insensitive(settings, scheme):
         assert c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cret"}).status_code == 201
         assert c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cre"}).status_code == 401
         assert c.post("/runs", json=SHORT, headers={"Authorization": "Basic s3cret"}).status_code == 401
+
+
+def test_a_stored_config_that_no_longer_validates_fails_its_run_not_the_worker(settings):
+    registry = Registry(settings.data_dir)
+    row, _ = registry.submit('{"drive": {"overburden": NaN}}', "old-hash", 1.0, 3)
+    Worker(registry, settings).run(burst=True)
+    done = registry.get(row["id"])
+    assert done["status"] == "failed" and done["error"].startswith("invalid config: ")
+    assert "drive.overburden" in done["error"] and "\n" not in done["error"]
