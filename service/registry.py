@@ -138,11 +138,7 @@ class Registry:
         now = time.time() if now is None else now
         with self._transaction() as db:
             found = [None if force else self._known(db, h) for _, h, _ in items]
-            adding = sum(1 for f in found if f is None)
-            if max_queued is not None and adding:
-                queued = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'queued'").fetchone()[0]
-                if queued + adding > max_queued:
-                    raise QueueFull(queued, adding, max_queued)
+            self._make_room(db, sum(1 for f in found if f is None), max_queued)
             out = []
             for (config_json, config_hash, duration), known in zip(items, found):
                 if known is not None:
@@ -156,6 +152,15 @@ class Registry:
                 out.append((dict(db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()),
                             True))
             return out
+
+    @staticmethod
+    def _make_room(db, adding: int, max_queued: int | None) -> None:
+        """QueueFull if `adding` more queued runs would pass `max_queued` (inside a transaction)."""
+        if max_queued is None or not adding:
+            return
+        queued = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'queued'").fetchone()[0]
+        if queued + adding > max_queued:
+            raise QueueFull(queued, adding, max_queued)
 
     @staticmethod
     def _known(db, config_hash: str) -> dict | None:
@@ -270,10 +275,7 @@ class Registry:
         """
         now = time.time() if now is None else now
         with self._transaction() as db:
-            if max_queued is not None:
-                queued = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'queued'").fetchone()[0]
-                if queued + 1 > max_queued:
-                    raise QueueFull(queued, 1, max_queued)
+            self._make_room(db, 1, max_queued)
             if config_hash is not None:
                 db.execute("INSERT OR IGNORE INTO run_hashes (config_hash, run_id) "
                            "SELECT config_hash, id FROM runs WHERE id = ? AND config_hash != ? "

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from fastapi import HTTPException, status
 
 from solver.config import RunConfig
@@ -24,6 +25,8 @@ RESULTS_BYTES_PER_ROW = 8 * 24
 RECORD_JSON_BYTES_PER_ROW = 700
 FILE_OVERHEAD_BYTES = 64 * 1024
 PROFILE_NAMES = 3
+#: sums per profile bin of the open interval, in a checkpoint's state
+PROFILE_SUMS_PER_BIN = 5
 CHECKPOINTS_KEPT = 2
 
 
@@ -40,20 +43,9 @@ def run_public(row: dict) -> RunPublic:
 
 def seconds_per_step(n_free: int) -> float:
     """Expected wall time of one step of n_free disks on one core [s]."""
-    grid = PARTICLE_STEP_NS
-    x = math.log10(max(n_free, 1))
-    lo, hi = grid[0], grid[-1]
-    if x <= math.log10(lo[0]):
-        ns = lo[1]
-    elif x >= math.log10(hi[0]):
-        ns = hi[1]
-    else:
-        for (n0, c0), (n1, c1) in zip(grid, grid[1:]):
-            if x <= math.log10(n1):
-                f = (x - math.log10(n0)) / (math.log10(n1) - math.log10(n0))
-                ns = c0 + f * (c1 - c0)
-                break
-    return STEP_FIXED_S + ns * 1e-9 * n_free
+    disks, ns = zip(*PARTICLE_STEP_NS)
+    per_disk = np.interp(math.log10(max(n_free, 1)), np.log10(disks), ns)  # flat beyond the ends
+    return STEP_FIXED_S + float(per_disk) * 1e-9 * n_free
 
 
 def output_bytes(config: RunConfig) -> dict[str, float]:
@@ -62,7 +54,7 @@ def output_bytes(config: RunConfig) -> dict[str, float]:
     profile_row = PROFILE_NAMES * 8 * bins
     results = FILE_OVERHEAD_BYTES + n * (RESULTS_BYTES_PER_ROW + profile_row)
     checkpoint = (FILE_OVERHEAD_BYTES + CHECKPOINT_BYTES_PER_DISK * disks
-                  + 8 * 5 * bins + n * (RECORD_JSON_BYTES_PER_ROW + profile_row))
+                  + 8 * PROFILE_SUMS_PER_BIN * bins + n * (RECORD_JSON_BYTES_PER_ROW + profile_row))
     snapshots = 0.0
     if config.run.snapshot_every is not None:
         frames = math.floor(config.run.duration / config.run.snapshot_every) + 1
