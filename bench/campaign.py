@@ -12,6 +12,7 @@
 3. Larger cells at 5000 d/s and 2, 15, 40 kPa: 40 disks (W = 10, 4 x 10) for 4 s and 400
    disks (W = 40, 10 x 40) for 0.5 s, modern mode, to see whether M/S ~ 1 holds beyond nine.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,8 +20,9 @@ import json
 import time
 from pathlib import Path
 
-from service.client import Client
-from service.demo import MODES, thesis_table
+from snoflo.service.client import Client
+from snoflo.service.demo import MODES, thesis_table
+
 from .serving import serving
 
 TABLE1_P = [2000, 4905, 7357, 9810, 12262, 15000, 17167, 19620, 25000, 30000, 35000, 40000]
@@ -45,12 +47,25 @@ def base(mode: str, duration: float, scene: dict | None = None) -> dict:
 
 
 def sweeps(mode: str, duration: float = 1.0) -> list[tuple[str, dict]]:
-    out = [("table1", {"base": {**base(mode, duration), "drive": {"shear_speed_d_per_s": 5000}},
-                       "vary": {"drive.overburden": TABLE1_P}})]
+    out = [
+        (
+            "table1",
+            {
+                "base": {**base(mode, duration), "drive": {"shear_speed_d_per_s": 5000}},
+                "vary": {"drive.overburden": TABLE1_P},
+            },
+        )
+    ]
     for p, speeds in SPEEDS.items():
-        out.append((f"speeds_{p // 1000}kPa",
-                    {"base": {**base(mode, duration), "drive": {"overburden": p}},
-                     "vary": {"drive.shear_speed_d_per_s": speeds}}))
+        out.append(
+            (
+                f"speeds_{p // 1000}kPa",
+                {
+                    "base": {**base(mode, duration), "drive": {"overburden": p}},
+                    "vary": {"drive.shear_speed_d_per_s": speeds},
+                },
+            )
+        )
     return out
 
 
@@ -70,16 +85,26 @@ def run_sweeps(client: Client, named: list[tuple[str, dict]]) -> tuple[dict, flo
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="bench/results")
-    parser.add_argument("--skip-long", action="store_true",
-                        help="only the 54-run campaigns (kept results of the longer ones stay)")
+    parser.add_argument(
+        "--skip-long",
+        action="store_true",
+        help="only the 54-run campaigns (kept results of the longer ones stay)",
+    )
     args = parser.parse_args(argv)
     path = Path(args.out) / "campaign.json"
     doc = json.loads(path.read_text()) if args.skip_long and path.exists() else {}
     doc["benchmark"] = "campaign"
     with serving() as client:
         for mode in MODES:
-            run_sweeps(client, [("warm", {"base": base(mode, 0.004),
-                                          "vary": {"drive.overburden": [2000, 40000]}})])
+            run_sweeps(
+                client,
+                [
+                    (
+                        "warm",
+                        {"base": base(mode, 0.004), "vary": {"drive.overburden": [2000, 40000]}},
+                    )
+                ],
+            )
         for mode in ("faithful", "modern"):
             tables, wall = run_sweeps(client, sweeps(mode))
             n = sum(len(t["rows"]) for t in tables.values())
@@ -91,10 +116,17 @@ def main(argv=None) -> None:
                 doc[f"{mode}_long"] = {"duration_s": 8.0, "wall_s": wall, "tables": tables}
                 print(f"{mode} table 1, 8 s runs: {wall:.1f} s", flush=True)
             cells = {}
-            for label, scene, duration in (("40_disks", {"width": 10, "rows": 4, "cols": 10}, 4.0),
-                                           ("400_disks", {"width": 40, "rows": 10, "cols": 40}, 0.5)):
-                body = {"base": {**base("modern", duration, scene), "drive": {"shear_speed_d_per_s": 5000}},
-                        "vary": {"drive.overburden": [2000, 15000, 40000]}}
+            for label, scene, duration in (
+                ("40_disks", {"width": 10, "rows": 4, "cols": 10}, 4.0),
+                ("400_disks", {"width": 40, "rows": 10, "cols": 40}, 0.5),
+            ):
+                body = {
+                    "base": {
+                        **base("modern", duration, scene),
+                        "drive": {"shear_speed_d_per_s": 5000},
+                    },
+                    "vary": {"drive.overburden": [2000, 15000, 40000]},
+                }
                 tables, wall = run_sweeps(client, [(label, body)])
                 cells[label] = {"duration_s": duration, "wall_s": wall, **tables}
                 print(f"{label}: {wall:.1f} s", flush=True)

@@ -8,6 +8,7 @@ processes). The sweep: the thesis scene at 5000 d/s, 40 overburdens from 2 to 40
 each. Recovery: a 2 s run whose worker is SIGKILLed at t = 0.5 s; the time from the kill until
 another worker reports progress on it, and until it completes.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,18 +20,26 @@ from pathlib import Path
 
 import numpy as np
 
-from service.client import Client
+from snoflo.service.client import Client
+
 from .serving import serving, wait_runs
 
 ENV = {"SNOFLO_LEASE_SECONDS": "2", "SNOFLO_HEARTBEAT_SECONDS": "0.2"}
 
 
 def sweep(client: Client) -> float:
-    warm = client.post("/sweeps", {"base": {"run": {"duration": 0.002, "interval": 0.001}},
-                                   "vary": {"drive.overburden": [2000, 3000]}})
+    warm = client.post(
+        "/sweeps",
+        {
+            "base": {"run": {"duration": 0.002, "interval": 0.001}},
+            "vary": {"drive.overburden": [2000, 3000]},
+        },
+    )
     wait_runs(client, warm["runs"])
-    body = {"base": {"run": {"duration": 0.25, "interval": 0.125}},
-            "vary": {"drive.overburden": [float(p) for p in np.linspace(2000, 40000, 40)]}}
+    body = {
+        "base": {"run": {"duration": 0.25, "interval": 0.125}},
+        "vary": {"drive.overburden": [float(p) for p in np.linspace(2000, 40000, 40)]},
+    }
     started = time.perf_counter()
     ids = client.post("/sweeps", body)["runs"]
     wait_runs(client, ids)
@@ -38,8 +47,13 @@ def sweep(client: Client) -> float:
 
 
 def recovery(client: Client) -> dict:
-    rid = client.post("/runs", {"drive": {"overburden": 15001},
-                                "run": {"duration": 2.0, "interval": 0.5, "checkpoint_every": 0.1}})["id"]
+    rid = client.post(
+        "/runs",
+        {
+            "drive": {"overburden": 15001},
+            "run": {"duration": 2.0, "interval": 0.5, "checkpoint_every": 0.1},
+        },
+    )["id"]
     while True:
         run = client.get(f"/runs/{rid}")
         owners = [w for w in client.get("/health")["workers"] if w["run_id"] == rid]
@@ -52,12 +66,18 @@ def recovery(client: Client) -> dict:
     resumed = None
     while True:
         run = client.get(f"/runs/{rid}")
-        if resumed is None and any(w["run_id"] == rid and w["pid"] != victim and w["seen_at"] > time.time() - 0.5
-                                   for w in client.get("/health")["workers"]):
+        if resumed is None and any(
+            w["run_id"] == rid and w["pid"] != victim and w["seen_at"] > time.time() - 0.5
+            for w in client.get("/health")["workers"]
+        ):
             resumed = time.perf_counter() - killed
         if run["status"] in ("completed", "failed"):
-            return {"resumed_after_s": resumed, "completed_after_s": time.perf_counter() - killed,
-                    "status": run["status"], "attempts": run["attempts"]}
+            return {
+                "resumed_after_s": resumed,
+                "completed_after_s": time.perf_counter() - killed,
+                "status": run["status"],
+                "attempts": run["attempts"],
+            }
         time.sleep(0.02)
 
 
@@ -70,11 +90,18 @@ def main(argv=None) -> None:
     doc = {"benchmark": "executors"}
     with serving(env=ENV) as client:
         doc["local"] = {"sweep_40_runs_s": sweep(client), "recovery": recovery(client)}
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"}) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        env={"NUMBA_NUM_THREADS": "1"},
+    ) as cluster:
         with serving(scheduler=cluster.scheduler_address, env=ENV) as client:
             doc["dask"] = {"sweep_40_runs_s": sweep(client), "recovery": recovery(client)}
-    doc["dask_over_local_throughput"] = doc["local"]["sweep_40_runs_s"] / doc["dask"]["sweep_40_runs_s"]
+    doc["dask_over_local_throughput"] = (
+        doc["local"]["sweep_40_runs_s"] / doc["dask"]["sweep_40_runs_s"]
+    )
     print(json.dumps(doc, indent=2))
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "executors.json").write_text(json.dumps(doc, indent=2))

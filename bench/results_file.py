@@ -8,6 +8,7 @@ fsync) is timed per append at n = 1 to 10^4; the whole-file rewrite it replaced 
 again, fsync, rename: `rewrite_whole` below is that writer, verbatim) is timed alongside, as
 the cost of its n-th write.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -16,13 +17,12 @@ import tempfile
 import time
 from pathlib import Path
 
+import h5py
 import numpy as np
 
-from solver.measure import PROFILES
-import h5py
-
-from storage.atomic import atomic_path
-from storage.results import INTERVAL_COLUMNS, ResultsFile
+from snoflo.solver.outputs import PROFILES
+from snoflo.storage.atomic import atomic_path
+from snoflo.storage.results import INTERVAL_COLUMNS, ResultsFile
 
 BINS = 64
 Y_D = (np.arange(BINS) + 0.5) * 0.25
@@ -39,8 +39,14 @@ def _profile(k: int) -> dict:
 
 
 def _meta() -> dict:
-    return {"config": {}, "config_hash": "bench", "version": "bench", "status": "running",
-            "error": "", "wall_time": 0.0}
+    return {
+        "config": {},
+        "config_hash": "bench",
+        "version": "bench",
+        "status": "running",
+        "error": "",
+        "wall_time": 0.0,
+    }
 
 
 def appending(n: int) -> dict:
@@ -58,9 +64,15 @@ def appending(n: int) -> dict:
         res.finish("completed", "", 1.0)
         finish = time.perf_counter() - t
         size = (Path(d) / "results.h5").stat().st_size
-    return {"intervals": n, "create_s": create, "finish_s": finish, "bytes": size,
-            "append_s_median": float(np.median(times)), "append_s_max": float(max(times)),
-            "append_s_last_10pct_median": float(np.median(times[-max(1, n // 10):]))}
+    return {
+        "intervals": n,
+        "create_s": create,
+        "finish_s": finish,
+        "bytes": size,
+        "append_s_median": float(np.median(times)),
+        "append_s_max": float(max(times)),
+        "append_s_last_10pct_median": float(np.median(times[-max(1, n // 10) :])),
+    }
 
 
 def rewrite_whole(run_dir: Path, meta: dict, intervals: list[dict], profiles: list[dict]) -> None:
@@ -103,24 +115,43 @@ def totals(doc: dict) -> list[dict]:
         # the k-th rewrite costs about rewrite(k): integrate the measured curve over k = 1..n
         ks = np.arange(1, n + 1)
         per = np.interp(ks, grid, [rewrite[g] for g in grid])
-        out.append({"intervals": n, "appending_s": a["create_s"] + a["append_s_median"] * n + a["finish_s"],
-                    "rewriting_s": float(per.sum())})
+        out.append(
+            {
+                "intervals": n,
+                "appending_s": a["create_s"] + a["append_s_median"] * n + a["finish_s"],
+                "rewriting_s": float(per.sum()),
+            }
+        )
     return out
 
 
 def chart(doc: dict, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(6, 4))
     a = doc["appending"]
-    ax.loglog([r["intervals"] for r in a], [r["append_s_median"] for r in a], "o-",
-              label="append (median per interval)")
-    ax.loglog([r["intervals"] for r in a], [r["append_s_last_10pct_median"] for r in a], "s--",
-              label="append (last 10 % of the run)")
+    ax.loglog(
+        [r["intervals"] for r in a],
+        [r["append_s_median"] for r in a],
+        "o-",
+        label="append (median per interval)",
+    )
+    ax.loglog(
+        [r["intervals"] for r in a],
+        [r["append_s_last_10pct_median"] for r in a],
+        "s--",
+        label="append (last 10 % of the run)",
+    )
     w = doc["rewriting"]
-    ax.loglog([r["intervals"] for r in w], [r["rewrite_s_median"] for r in w], "^-",
-              label="whole-file rewrite (before)")
+    ax.loglog(
+        [r["intervals"] for r in w],
+        [r["rewrite_s_median"] for r in w],
+        "^-",
+        label="whole-file rewrite (before)",
+    )
     ax.set_xlabel("intervals in the run")
     ax.set_ylabel("results-file cost per interval [s]")
     ax.grid(True, which="both", alpha=0.3)
@@ -134,9 +165,12 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="bench/results")
     args = parser.parse_args(argv)
-    doc = {"benchmark": "results_file", "bins": BINS,
-           "appending": [appending(n) for n in (1, 10, 100, 1000, 10_000)],
-           "rewriting": [rewriting(n) for n in (1, 10, 100, 200, 400, 800, 1000, 10_000)]}
+    doc = {
+        "benchmark": "results_file",
+        "bins": BINS,
+        "appending": [appending(n) for n in (1, 10, 100, 1000, 10_000)],
+        "rewriting": [rewriting(n) for n in (1, 10, 100, 200, 400, 800, 1000, 10_000)],
+    }
     doc["run_totals"] = totals(doc)
     print(json.dumps(doc, indent=2))
     out = Path(args.out)

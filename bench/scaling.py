@@ -9,6 +9,7 @@ solver.config.PARTITION_FROM free disks, else 2). Each thread count runs in its 
 (NUMBA_NUM_THREADS is read when Numba starts); each size is timed `repeats` times after a
 warm-up and the best is kept, since other tenants of the machine only ever slow a run down.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,13 @@ import sys
 import time
 from pathlib import Path
 
-SIZES = [(3, 3, 4), (4, 10, 10), (10, 100, 100), (10, 1000, 1000), (10, 10000, 10000)]  # rows, cols, width
+SIZES = [
+    (3, 3, 4),
+    (4, 10, 10),
+    (10, 100, 100),
+    (10, 1000, 1000),
+    (10, 10000, 10000),
+]  # rows, cols, width
 THREADS = (1, 2)
 #: LAMMPS (2025, pair gran/hooke, the same 2-D scene, skin 0.1 d) per core on this machine
 LAMMPS_PER_CORE = (1.1e7, 1.3e7)
@@ -29,11 +36,15 @@ def measure(rows: int, cols: int, width: int, repeats: int) -> dict:
     """Best of `repeats` timed stretches of one cell (in this process's thread count)."""
     import numba
 
-    from solver import RunConfig, Simulation
+    from snoflo.solver import RunConfig, Simulation
 
-    config = RunConfig.model_validate({
-        "scene": {"width": width, "rows": rows, "cols": cols, "jitter": 0.02},
-        "drive": {"overburden": 15000}, "run": {"duration": 1.0, "interval": 1.0}})
+    config = RunConfig.model_validate(
+        {
+            "scene": {"width": width, "rows": rows, "cols": cols, "jitter": 0.02},
+            "drive": {"overburden": 15000},
+            "run": {"duration": 1.0, "interval": 1.0},
+        }
+    )
     sim = Simulation(config)
     n = config.n_free
     t = 2e-5 if n > 10_000 else 2e-4
@@ -41,44 +52,64 @@ def measure(rows: int, cols: int, width: int, repeats: int) -> dict:
     span = 2e-5 if n > 10_000 else (1e-4 if n > 1000 else 1e-3)
     walls, steps = [], 0
     for _ in range(repeats):
-        steps0 = int(sim.state.counters[0])
+        steps0 = int(sim.state.counters[0]["steps"])
         started = time.perf_counter()
         t += span
         sim.advance_to(t)
         walls.append(time.perf_counter() - started)
-        steps = int(sim.state.counters[0]) - steps0
+        steps = int(sim.state.counters[0]["steps"]) - steps0
     wall = min(walls)
     state_bytes = sum(a.nbytes for a in sim.state)
     work_bytes = sum(a.nbytes for a in sim.workspace)
-    return {"disks": n, "rows": rows, "width": width, "threads": numba.get_num_threads(),
-            "partitions": config.partitions, "steps": steps, "wall_s": wall,
-            "wall_s_all": walls, "steps_per_s": steps / wall,
-            "particle_steps_per_s": steps * n / wall,
-            "ns_per_particle_step": wall / max(steps * n, 1) * 1e9,
-            "pairs_per_disk": int(sim.state.n_pairs[0]) / n,
-            "bytes_per_disk": (state_bytes + work_bytes) / n}
+    return {
+        "disks": n,
+        "rows": rows,
+        "width": width,
+        "threads": numba.get_num_threads(),
+        "partitions": config.partitions,
+        "steps": steps,
+        "wall_s": wall,
+        "wall_s_all": walls,
+        "steps_per_s": steps / wall,
+        "particle_steps_per_s": steps * n / wall,
+        "ns_per_particle_step": wall / max(steps * n, 1) * 1e9,
+        "pairs_per_disk": sim.state.n_pairs / n,
+        "bytes_per_disk": (state_bytes + work_bytes) / n,
+    }
 
 
 def run_on_threads(threads: int, repeats: int) -> list[dict]:
     """Every size measured in a fresh process with `threads` Numba threads."""
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
-    code = ("import json, sys\nfrom bench.scaling import SIZES, measure\n"
-            "print(json.dumps([measure(*s, int(sys.argv[1])) for s in SIZES]))")
-    done = subprocess.run([sys.executable, "-c", code, str(repeats)], env=env, check=True,
-                          capture_output=True, text=True)
+    code = (
+        "import json, sys\nfrom bench.scaling import SIZES, measure\n"
+        "print(json.dumps([measure(*s, int(sys.argv[1])) for s in SIZES]))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(repeats)],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def chart(results: list[dict], path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for threads in THREADS:
         rows = [r for r in results if r["threads"] == threads]
-        ax.plot([r["disks"] for r in rows], [r["particle_steps_per_s"] for r in rows], "o-",
-                label=f"SNOFLO, {threads} core{'s' if threads > 1 else ''}")
+        ax.plot(
+            [r["disks"] for r in rows],
+            [r["particle_steps_per_s"] for r in rows],
+            "o-",
+            label=f"SNOFLO, {threads} core{'s' if threads > 1 else ''}",
+        )
     ax.axhspan(*LAMMPS_PER_CORE, color="0.8", label="LAMMPS, 1 core")
     ax.axhline(3e7, color="k", ls=":", lw=1, label="goal, 1 core")
     ax.axhline(1.8 * 3e7, color="k", ls="--", lw=1, label="goal, 2 cores")
@@ -102,18 +133,31 @@ def main(argv=None) -> None:
     by_size = {}
     for r in results:
         by_size.setdefault(r["disks"], {})[r["threads"]] = r
-        print(f"{r['disks']:7d} disks  {r['threads']} thread(s), {r['partitions']} part(s)  "
-              f"{r['steps_per_s']:10.0f} steps/s  {r['particle_steps_per_s']:.3g} particle-steps/s"
-              f"  {r['bytes_per_disk']:.0f} B/disk")
-    speedup = {str(n): rows[2]["particle_steps_per_s"] / rows[1]["particle_steps_per_s"]
-               for n, rows in by_size.items()}
+        print(
+            f"{r['disks']:7d} disks  {r['threads']} thread(s), {r['partitions']} part(s)  "
+            f"{r['steps_per_s']:10.0f} steps/s  {r['particle_steps_per_s']:.3g} particle-steps/s"
+            f"  {r['bytes_per_disk']:.0f} B/disk"
+        )
+    speedup = {
+        str(n): rows[2]["particle_steps_per_s"] / rows[1]["particle_steps_per_s"]
+        for n, rows in by_size.items()
+    }
     print("two cores / one core:", {n: round(s, 2) for n, s in speedup.items()})
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "scaling.json").write_text(json.dumps(
-        {"benchmark": "scaling", "threads": list(THREADS), "repeats": args.repeats,
-         "speedup_two_cores": speedup, "lammps_per_core": LAMMPS_PER_CORE,
-         "results": results}, indent=2))
+    (out / "scaling.json").write_text(
+        json.dumps(
+            {
+                "benchmark": "scaling",
+                "threads": list(THREADS),
+                "repeats": args.repeats,
+                "speedup_two_cores": speedup,
+                "lammps_per_core": LAMMPS_PER_CORE,
+                "results": results,
+            },
+            indent=2,
+        )
+    )
     chart(results, out / "scaling.png")
 
 

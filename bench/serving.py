@@ -1,4 +1,5 @@
 """A real `snoflo serve` for the service benchmarks: start it, wait for runs, stop it."""
+
 from __future__ import annotations
 
 import os
@@ -9,8 +10,8 @@ import tempfile
 import time
 from contextlib import contextmanager
 
-from service.client import Client
-from service.server import free_port
+from snoflo.service.client import Client
+from snoflo.service.server import free_port
 
 
 @contextmanager
@@ -18,9 +19,22 @@ def serving(workers: int = 2, scheduler: str | None = None, env: dict | None = N
     """Yields a Client of a `snoflo serve` (own data directory) once its workers are up."""
     port = free_port()
     extra = ["--executor", "dask", "--scheduler", scheduler] if scheduler else []
-    proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
-                             "--workers", str(workers), "--data", tempfile.mkdtemp(prefix="snoflo-bench-"),
-                             *extra], env={**os.environ, **(env or {})})
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "snoflo.service.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--workers",
+            str(workers),
+            "--data",
+            tempfile.mkdtemp(prefix="snoflo-bench-"),
+            *extra,
+        ],
+        env={**os.environ, **(env or {})},
+    )
     client = Client(f"http://127.0.0.1:{port}", timeout=120)
     try:
         while True:

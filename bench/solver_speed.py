@@ -7,6 +7,7 @@ simulated second at 40 kPa; LAMMPS ~9 s on the same nine-disk scene.
 
     python -m bench.solver_speed [--duration 1.0] [--out bench/results]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -16,13 +17,17 @@ import platform
 import time
 from pathlib import Path
 
-from solver import RunConfig, run_config
+from snoflo.solver import RunConfig, run_config
 
 MODES = {
-    "modern": {"numerics": {"integrator": "verlet", "contact_law": "walton_braun"},
-               "particles": {"restitution": 0.7}},
-    "faithful": {"numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
-                 "particles": {"k_unload": 45000 / 0.45}},
+    "modern": {
+        "numerics": {"integrator": "verlet", "contact_law": "walton_braun"},
+        "particles": {"restitution": 0.7},
+    },
+    "faithful": {
+        "numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
+        "particles": {"k_unload": 45000 / 0.45},
+    },
 }
 OVERBURDENS = (2000, 15000, 40000)
 
@@ -41,23 +46,35 @@ def measure(mode: str, overburden: float, duration: float) -> dict:
     rows = [r["measurements"] for r in run_config(config)]
     wall = time.perf_counter() - started
     steps = sum(r["steps"] for r in rows)
-    return {"mode": mode, "overburden_pa": overburden, "simulated_s": duration,
-            "wall_s": wall, "wall_per_simulated_s": wall / duration, "steps": steps,
-            "jumps": sum(r["jumps"] for r in rows), "ns_per_step": wall / steps * 1e9,
-            "stress_ratio": sum(r["stress_ratio"] for r in rows) / len(rows),
-            "contact_time_fraction": sum(r["contact_time_fraction"] for r in rows) / len(rows)}
+    return {
+        "mode": mode,
+        "overburden_pa": overburden,
+        "simulated_s": duration,
+        "wall_s": wall,
+        "wall_per_simulated_s": wall / duration,
+        "steps": steps,
+        "jumps": sum(r["jumps"] for r in rows),
+        "ns_per_step": wall / steps * 1e9,
+        "stress_ratio": sum(r["stress_ratio"] for r in rows) / len(rows),
+        "contact_time_fraction": sum(r["contact_time_fraction"] for r in rows) / len(rows),
+    }
 
 
 def chart(results: list[dict], path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for mode, marker in (("modern", "o"), ("faithful", "s")):
         rows = [r for r in results if r["mode"] == mode]
-        ax.plot([r["overburden_pa"] / 1000 for r in rows],
-                [r["wall_per_simulated_s"] for r in rows], marker=marker, label=f"SNOFLO {mode}")
+        ax.plot(
+            [r["overburden_pa"] / 1000 for r in rows],
+            [r["wall_per_simulated_s"] for r in rows],
+            marker=marker,
+            label=f"SNOFLO {mode}",
+        )
     ax.axhline(17.0, color="grey", ls="--", label="Fortran 1988 rebuild (gfortran -O2)")
     ax.axhline(9.0, color="grey", ls=":", label="LAMMPS gran/hooke")
     ax.axhline(0.5, color="green", ls="-.", label="goal at 40 kPa")
@@ -79,10 +96,16 @@ def main(argv=None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     results = [measure(m, p, args.duration) for m in MODES for p in OVERBURDENS]
     for r in results:
-        print(f"{r['mode']:9s} {r['overburden_pa']:6.0f} Pa  {r['wall_per_simulated_s']:6.3f} s/s  "
-              f"{r['ns_per_step']:5.0f} ns/step  S/N {r['stress_ratio']:.3f}")
-    doc = {"benchmark": "solver_speed", "machine": platform.processor() or platform.machine(),
-           "cpus": os.cpu_count(), "results": results}
+        print(
+            f"{r['mode']:9s} {r['overburden_pa']:6.0f} Pa  {r['wall_per_simulated_s']:6.3f} s/s  "
+            f"{r['ns_per_step']:5.0f} ns/step  S/N {r['stress_ratio']:.3f}"
+        )
+    doc = {
+        "benchmark": "solver_speed",
+        "machine": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "results": results,
+    }
     (out / "solver_speed.json").write_text(json.dumps(doc, indent=2))
     chart(results, out / "solver_speed.png")
 

@@ -1,4 +1,5 @@
 """`snoflo`: run configs, read summaries, and check the contact law on one collision."""
+
 from __future__ import annotations
 
 import argparse
@@ -11,7 +12,8 @@ from pydantic import ValidationError
 
 def _run_with_progress(job, total_time: float, quiet: bool, run_dir: Path) -> int:
     """Run `job(progress)`, print the summary; exit 3 on a solver failure."""
-    from solver.failures import SolverFailure
+    from snoflo.solver.failures import SolverFailure
+
     from .progress import ProgressBar
 
     bar = None if quiet else ProgressBar(total_time)
@@ -28,30 +30,35 @@ def _run_with_progress(job, total_time: float, quiet: bool, run_dir: Path) -> in
 
 
 def _cmd_run(args) -> int:
-    from solver.config import load_config
-    from storage.runner import run_to_directory
+    from snoflo.solver.config import load_config
+    from snoflo.storage.runner import run_to_directory
 
     config = load_config(args.config)
     if args.duration is not None:
         config = config.with_duration(args.duration)
     out = Path(args.out)
-    return _run_with_progress(lambda bar: run_to_directory(config, out, bar, resume=args.resume),
-                              config.run.duration, args.quiet, out)
+    return _run_with_progress(
+        lambda bar: run_to_directory(config, out, bar, resume=args.resume),
+        config.run.duration,
+        args.quiet,
+        out,
+    )
 
 
 def _cmd_resume(args) -> int:
-    from storage.rundir import read_config
-    from storage.runner import resume_directory
+    from snoflo.storage.rundir import read_config
+    from snoflo.storage.runner import resume_directory
 
     run_dir = Path(args.dir)
     total = args.duration or read_config(run_dir).run.duration
-    return _run_with_progress(lambda bar: resume_directory(run_dir, args.duration, bar),
-                              total, args.quiet, run_dir)
+    return _run_with_progress(
+        lambda bar: resume_directory(run_dir, args.duration, bar), total, args.quiet, run_dir
+    )
 
 
 def _render_summary(run_dir: Path, fmt: str) -> str:
-    from solver.summary import to_csv, to_json, to_table
-    from storage.summary import load_summary
+    from snoflo.solver.summary import to_csv, to_json, to_table
+    from snoflo.storage.summary import load_summary
 
     return {"json": to_json, "csv": to_csv, "table": to_table}[fmt](load_summary(run_dir))
 
@@ -62,24 +69,43 @@ def _cmd_summary(args) -> int:
 
 
 def _k_unload(k_load: float, restitution: float | None, k_unload: float | None) -> float:
-    return k_unload if k_unload is not None else k_load / restitution**2
+    if k_unload is not None:
+        return k_unload
+    if restitution is None:
+        raise ValueError("give --restitution or --k-unload")
+    return k_load / restitution**2
 
 
 def _cmd_collide(args) -> int:
-    from solver.collision import collide
+    from snoflo.solver.collision import collide
 
-    result = collide(args.k_load, _k_unload(args.k_load, args.restitution, args.k_unload),
-                     args.mass, args.dt, args.speed, args.integrator, args.contact_law,
-                     args.wall, args.diameter)
+    result = collide(
+        args.k_load,
+        _k_unload(args.k_load, args.restitution, args.k_unload),
+        args.mass,
+        args.dt,
+        args.speed,
+        args.integrator,
+        args.contact_law,
+        args.wall,
+        args.diameter,
+    )
     _print_mapping(result, args.json)
     return 0
 
 
 def _cmd_calibrate(args) -> int:
-    from solver.collision import calibrate
+    from snoflo.solver.collision import calibrate
 
-    result = calibrate(args.restitution, args.k_load, args.mass, args.dt, args.integrator,
-                       args.contact_law, args.wall)
+    result = calibrate(
+        args.restitution,
+        args.k_load,
+        args.mass,
+        args.dt,
+        args.integrator,
+        args.contact_law,
+        args.wall,
+    )
     _print_mapping(result, args.json)
     return 0
 
@@ -105,8 +131,9 @@ def _collision_options(p: argparse.ArgumentParser) -> None:
 def _cmd_serve(args) -> int:
     from .server import Service, configure
 
-    configure(data_dir=args.data, workers=args.workers, executor=args.executor,
-              scheduler=args.scheduler)
+    configure(
+        data_dir=args.data, workers=args.workers, executor=args.executor, scheduler=args.scheduler
+    )
     Service(args.host, args.port, args.workers).serve_forever()
     return 0
 
@@ -133,12 +160,17 @@ def _cmd_worker(args) -> int:
 def _cmd_demo(args) -> int:
     from .demo import run_demo
 
-    return run_demo(Path(args.out), Path(args.data) if args.data else None, args.workers,
-                    args.duration, args.mode)
+    return run_demo(
+        Path(args.out),
+        Path(args.data) if args.data else None,
+        args.workers,
+        args.duration,
+        args.mode,
+    )
 
 
 def _cmd_warmup(args) -> int:
-    from solver.warmup import warm_up
+    from snoflo.solver.warmup import warm_up
 
     print(f"kernels ready in {warm_up():.1f} s")
     return 0
@@ -151,16 +183,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a config file (TOML or JSON) into a directory")
     p.add_argument("config", help="run config, .toml or .json")
     p.add_argument("--out", required=True, help="run directory to write")
-    p.add_argument("--resume", action="store_true",
-                   help="continue from the directory's newest valid checkpoint")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from the directory's newest valid checkpoint",
+    )
     p.add_argument("--duration", type=float, default=None, help="override run.duration [s]")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("resume", help="continue a run directory from its newest checkpoint")
     p.add_argument("dir")
-    p.add_argument("--duration", type=float, default=None,
-                   help="extend a finished run to this duration [s]")
+    p.add_argument(
+        "--duration", type=float, default=None, help="extend a finished run to this duration [s]"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_resume)
 
@@ -173,9 +209,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--data", default=None, help="data directory (default: $SNOFLO_DATA_DIR or ./snoflo-data)")
-    p.add_argument("--executor", choices=["local", "dask"], default=None,
-                   help="local worker processes (default) or a Dask cluster")
+    p.add_argument(
+        "--data", default=None, help="data directory (default: $SNOFLO_DATA_DIR or ./snoflo-data)"
+    )
+    p.add_argument(
+        "--executor",
+        choices=["local", "dask"],
+        default=None,
+        help="local worker processes (default) or a Dask cluster",
+    )
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT")
     p.set_defaults(func=_cmd_serve)
 
@@ -189,8 +231,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="data directory (default: a fresh temporary one)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--duration", type=float, default=1.0, help="simulated seconds per run")
-    p.add_argument("--mode", choices=["faithful", "modern"], default="faithful",
-                   help="the thesis program's law and integrator, or the documented defaults")
+    p.add_argument(
+        "--mode",
+        choices=["faithful", "modern"],
+        default="faithful",
+        help="the thesis program's law and integrator, or the documented defaults",
+    )
     p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser("warmup", help="compile every kernel into Numba's cache")
@@ -215,13 +261,19 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "command", None) == "collide" and args.restitution is None and args.k_unload is None:
+    if (
+        getattr(args, "command", None) == "collide"
+        and args.restitution is None
+        and args.k_unload is None
+    ):
         args.restitution = 0.7
     try:
         return args.func(args)
     except ValidationError as err:
-        lines = [f"  {'.'.join(str(part) for part in e['loc']) or 'config'}: {e['msg']}"
-                 for e in err.errors()]
+        lines = [
+            f"  {'.'.join(str(part) for part in e['loc']) or 'config'}: {e['msg']}"
+            for e in err.errors()
+        ]
         print("snoflo: invalid config:\n" + "\n".join(lines), file=sys.stderr)
         return 2
     except (ValueError, FileNotFoundError, RuntimeError) as err:

@@ -1,4 +1,5 @@
 """A small JSON client of the HTTP API (standard library only)."""
+
 from __future__ import annotations
 
 import json

@@ -5,6 +5,7 @@ headers and then stalls is held open for ever, and enough of them exhaust the se
 connection limit. Here every request's headers must be complete within a deadline from the
 connection's opening (or from the previous response): trickling bytes does not extend it.
 """
+
 from __future__ import annotations
 
 import asyncio

@@ -9,6 +9,7 @@ resumes the run from its newest checkpoint under the same lease; if the schedule
 (KilledWorker) the run fails with that reason, and a run whose lease expires meanwhile goes
 back to the queue as with local workers.
 """
+
 from __future__ import annotations
 
 import logging
@@ -31,6 +32,8 @@ def dask_task(run_id: str, data_dir: str, owner: str, settings_json: str) -> str
     settings = Settings.model_validate_json(settings_json)
     registry = Registry(Path(data_dir))
     row = registry.get(run_id)
+    if row is None:
+        return "run gone"
     ours, _ = registry.heartbeat(run_id, owner, settings.lease_seconds, row["sim_time"], None, None)
     if not ours:  # reclaimed meanwhile: another task owns the run now
         return "lease lost"
@@ -71,9 +74,13 @@ class DaskDispatcher:
             if future.status == "error":
                 err = future.exception()
                 log.error("run %s: dask task failed: %r", run_id, err)
-                self.registry.finish(run_id, owner, JobStatus.failed,
-                                     f"internal error: the Dask task failed ({type(err).__name__}); "
-                                     "details in the server log")
+                self.registry.finish(
+                    run_id,
+                    owner,
+                    JobStatus.failed,
+                    f"internal error: the Dask task failed ({type(err).__name__}); "
+                    "details in the server log",
+                )
 
     def _submit_queued(self) -> None:
         while len(self.inflight) < self._capacity():
@@ -81,9 +88,15 @@ class DaskDispatcher:
             row = self.registry.claim(owner, self.settings.lease_seconds)
             if row is None:
                 return
-            future = self.client.submit(dask_task, row["id"], str(self.data_dir), owner,
-                                        self.settings.model_dump_json(),
-                                        key=f"snoflo-{row['id']}-{uuid.uuid4().hex[:6]}", pure=False)
+            future = self.client.submit(
+                dask_task,
+                row["id"],
+                str(self.data_dir),
+                owner,
+                self.settings.model_dump_json(),
+                key=f"snoflo-{row['id']}-{uuid.uuid4().hex[:6]}",
+                pure=False,
+            )
             self.inflight[row["id"]] = (future, owner)
 
     def _loop(self) -> None:
@@ -105,4 +118,3 @@ class DaskDispatcher:
         for run_id, (_, owner) in self.inflight.items():
             self.registry.release(run_id, owner)
         self.client.close()
-

@@ -6,6 +6,7 @@ external server), submits the table-1 sweep over HTTP (5000 d/s, the twelve over
 integrator with K1/K2 = 0.45), shows its progress, prints the table beside the thesis's and
 writes PNG plots with error bars.
 """
+
 from __future__ import annotations
 
 import csv
@@ -15,21 +16,29 @@ import tempfile
 import time
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from .client import Client
 
-QUANTITIES = [("stress_ratio", "S/N"), ("flow_depth_d", "flow depth [d]"),
-              ("contact_time_fraction", "contact time fraction"),
-              ("multi_contact_time_fraction", "multi-contact time fraction"),
-              ("multi_overlap_time_fraction", "multi-contact, overlaps counted"),
-              ("shear_fraction", "M/S")]
+QUANTITIES = [
+    ("stress_ratio", "S/N"),
+    ("flow_depth_d", "flow depth [d]"),
+    ("contact_time_fraction", "contact time fraction"),
+    ("multi_contact_time_fraction", "multi-contact time fraction"),
+    ("multi_overlap_time_fraction", "multi-contact, overlaps counted"),
+    ("shear_fraction", "M/S"),
+]
 #: the thesis column each of our quantities is compared with
 THESIS_COLUMN = {"multi_overlap_time_fraction": "multi_contact_time_fraction"}
-MODES = {
-    "faithful": {"numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
-                 "particles": {"k_unload": 45000 / 0.45}},
-    "modern": {"numerics": {"integrator": "verlet", "contact_law": "walton_braun"},
-               "particles": {"restitution": 0.7}},
+MODES: dict[str, dict[str, dict[str, Any]]] = {
+    "faithful": {
+        "numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
+        "particles": {"k_unload": 45000 / 0.45},
+    },
+    "modern": {
+        "numerics": {"integrator": "verlet", "contact_law": "walton_braun"},
+        "particles": {"restitution": 0.7},
+    },
 }
 
 
@@ -61,8 +70,11 @@ def follow(client: Client, sweep_id: str, stream=sys.stderr) -> dict:
     while True:
         sweep = client.get(f"/sweeps/{sweep_id}")
         counts = sweep["counts"]
-        stream.write(f"\r  {sweep['progress'] * 100:5.1f} %  " +
-                     "  ".join(f"{k} {v}" for k, v in sorted(counts.items())) + "   ")
+        stream.write(
+            f"\r  {sweep['progress'] * 100:5.1f} %  "
+            + "  ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+            + "   "
+        )
         stream.flush()
         if not counts.get("queued") and not counts.get("running"):
             stream.write("\n")
@@ -89,6 +101,7 @@ def comparison(rows: list[dict], thesis: list[dict]) -> str:
 
 def plot(rows: list[dict], thesis: list[dict], out: Path, mode: str) -> list[Path]:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -101,8 +114,15 @@ def plot(rows: list[dict], thesis: list[dict], out: Path, mode: str) -> list[Pat
         err = [r[q]["uncertainty"] if r[q]["uncertainty"] is not None else 0 for r in rows]
         ax.errorbar(p_ours, mean, yerr=err, fmt="o-", capsize=3, label=f"SNOFLO ({mode})")
         tv = [thesis_value(t, q) for t in thesis]
-        ax.errorbar(p_thesis, [v[0] for v in tv], yerr=[v[1] for v in tv], fmt="s--", capsize=3,
-                    color="grey", label="thesis (1988)")
+        ax.errorbar(
+            p_thesis,
+            [v[0] for v in tv],
+            yerr=[v[1] for v in tv],
+            fmt="s--",
+            capsize=3,
+            color="grey",
+            label="thesis (1988)",
+        )
         ax.set_xlabel("overburden [kPa]")
         ax.set_ylabel(label)
         ax.set_title(f"{label} at 5000 d/s")

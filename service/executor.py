@@ -4,22 +4,23 @@
 same function runs in the local worker processes and in Dask tasks: it needs only the
 registry and the run directories under the shared data directory.
 """
+
 from __future__ import annotations
 
-import json
 import logging
 import os
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
-from solver.config import RunConfig
-from solver.failures import SolverFailure
-from storage.checkpoint import checkpoint_paths
-from storage.rundir import read_config
-from storage.runner import resume_directory, run_to_directory
-from .jobs import JobStatus
+from snoflo.solver.config import RunConfig
+from snoflo.solver.failures import SolverFailure
+from snoflo.storage.checkpoint import checkpoint_paths
+from snoflo.storage.rundir import read_config
+from snoflo.storage.runner import resume_directory, run_to_directory
+
+from .jobs import JobStatus, config_from_row
 
 log = logging.getLogger("snoflo.executor")
 
@@ -80,27 +81,33 @@ def execute(config: RunConfig, run_dir: Path, progress: Callable | None = None) 
     if checkpoint_paths(run_dir):
         stored = read_config(run_dir)
         longer = config.run.duration if config.run.duration > stored.run.duration else None
-        resume_directory(run_dir, longer, progress)
+        resume_directory(run_dir, longer, progress, stored)
     else:
         run_to_directory(config, run_dir, progress, resume=True)
 
 
 def internal_error(err: BaseException) -> str:
     """The one line a client sees for a run that crashed: its kind, never paths or code."""
-    return (f"internal error: {type(err).__name__} in the worker; the run keeps its last "
-            "checkpoint and can be resumed (details in the server log)")
+    return (
+        f"internal error: {type(err).__name__} in the worker; the run keeps its last "
+        "checkpoint and can be resumed (details in the server log)"
+    )
 
 
-def config_from_row(row: dict) -> RunConfig:
-    """The RunConfig a registry row was submitted with."""
-    return RunConfig.model_validate(json.loads(row["config"]))
-
-
-def _heartbeat(registry, settings, owner: str, run_id: str, progress: Progress,
-               done: threading.Event, stopping: threading.Event) -> None:
+def _heartbeat(
+    registry,
+    settings,
+    owner: str,
+    run_id: str,
+    progress: Progress,
+    done: threading.Event,
+    stopping: threading.Event,
+) -> None:
     while not done.wait(settings.heartbeat_seconds):
         sim_time, rate, eta = progress.snapshot()
-        ours, cancel = registry.heartbeat(run_id, owner, settings.lease_seconds, sim_time, rate, eta)
+        ours, cancel = registry.heartbeat(
+            run_id, owner, settings.lease_seconds, sim_time, rate, eta
+        )
         registry.worker_seen(owner, os.getpid(), run_id)
         if not ours:
             progress.request_stop("lease lost")
@@ -126,10 +133,14 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
         return JobStatus.failed.value
     progress = Progress(row["sim_time"], config.run.duration)
     done = threading.Event()
-    beat = threading.Thread(target=_heartbeat, daemon=True,
-                            args=(registry, settings, owner, run_id, progress, done, stopping))
+    beat = threading.Thread(
+        target=_heartbeat,
+        daemon=True,
+        args=(registry, settings, owner, run_id, progress, done, stopping),
+    )
     beat.start()
-    outcome, error = JobStatus.completed, None
+    outcome: JobStatus | None = JobStatus.completed
+    error: str | None = None
     try:
         execute(config, registry.run_dir(run_id), progress.update)
     except SolverFailure as failure:
@@ -149,6 +160,6 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
     if outcome is None:
         if error == "shutdown":
             registry.release(run_id, owner)
-        return error
+        return str(error)
     registry.finish(run_id, owner, outcome, error, progress.snapshot()[0])
     return outcome.value

@@ -1,4 +1,5 @@
 """A one-line progress bar for long runs: simulated time, steps per second, ETA."""
+
 from __future__ import annotations
 
 import sys
@@ -28,8 +29,10 @@ class ProgressBar:
         rate = (steps - self.first_steps) / elapsed if elapsed > 0 else 0.0
         eta = elapsed * (1 - frac) / frac if frac > 0 else float("inf")
         bar = "#" * int(30 * frac)
-        self.stream.write(f"\r[{bar:<30}] t = {sim_time:.4g}/{self.total:g} s  "
-                          f"{rate:,.0f} steps/s  {jumps:,} jumps  ETA {eta:5.1f} s ")
+        self.stream.write(
+            f"\r[{bar:<30}] t = {sim_time:.4g}/{self.total:g} s  "
+            f"{rate:,.0f} steps/s  {jumps:,} jumps  ETA {eta:5.1f} s "
+        )
         self.stream.flush()
 
     def close(self) -> None:

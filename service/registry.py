@@ -5,8 +5,10 @@ error. Claiming, heartbeating, finishing and reclaiming are each one transaction
 deleted when a job is claimed. Each thread keeps its own connection, so one Registry can be
 shared by the API's threads; processes open their own.
 """
+
 from __future__ import annotations
 
+import builtins
 import json
 import sqlite3
 import threading
@@ -95,8 +97,9 @@ class Registry:
     def _db(self):
         db = getattr(self._local, "db", None)
         if db is None:
-            db = sqlite3.connect(self.path, timeout=30, isolation_level=None,
-                                 check_same_thread=False)
+            db = sqlite3.connect(
+                self.path, timeout=30, isolation_level=None, check_same_thread=False
+            )
             db.row_factory = sqlite3.Row
             db.execute("PRAGMA busy_timeout=30000")
             db.execute("PRAGMA synchronous=NORMAL")
@@ -119,20 +122,33 @@ class Registry:
         return self.data_dir / "runs" / run_id
 
     # --- runs ------------------------------------------------------------------------------
-    def submit(self, config_json: str, config_hash: str, duration: float, max_attempts: int,
-               force: bool = False, now: float | None = None,
-               max_queued: int | None = None) -> tuple[dict, bool]:
+    def submit(
+        self,
+        config_json: str,
+        config_hash: str,
+        duration: float,
+        max_attempts: int,
+        force: bool = False,
+        now: float | None = None,
+        max_queued: int | None = None,
+    ) -> tuple[dict, bool]:
         """Queue a run; with the same config already known (and not `force`) return that one.
 
         Returns (row, created). Raises QueueFull when a new run would pass `max_queued`.
         """
-        (row, created), = self.submit_many([(config_json, config_hash, duration)], max_attempts,
-                                           force, now, max_queued)
+        ((row, created),) = self.submit_many(
+            [(config_json, config_hash, duration)], max_attempts, force, now, max_queued
+        )
         return row, created
 
-    def submit_many(self, items: list[tuple[str, str, float]], max_attempts: int,
-                    force: bool = False, now: float | None = None,
-                    max_queued: int | None = None) -> list[tuple[dict, bool]]:
+    def submit_many(
+        self,
+        items: list[tuple[str, str, float]],
+        max_attempts: int,
+        force: bool = False,
+        now: float | None = None,
+        max_queued: int | None = None,
+    ) -> list[tuple[dict, bool]]:
         """Queue (config_json, config_hash, duration) items in one transaction: the known
         configs are looked up first, and only the new runs count against `max_queued`."""
         now = time.time() if now is None else now
@@ -140,17 +156,31 @@ class Registry:
             found = [None if force else self._known(db, h) for _, h, _ in items]
             self._make_room(db, sum(1 for f in found if f is None), max_queued)
             out = []
-            for (config_json, config_hash, duration), known in zip(items, found):
+            for (config_json, config_hash, duration), known in zip(items, found, strict=True):
                 if known is not None:
                     out.append((known, False))
                     continue
                 run_id = new_id()
-                db.execute("INSERT INTO runs (id, config, config_hash, status, max_attempts, "
-                           "created_at, updated_at, duration) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                           (run_id, config_json, config_hash, JobStatus.queued.value, max_attempts,
-                            now, now, duration))
-                out.append((dict(db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()),
-                            True))
+                db.execute(
+                    "INSERT INTO runs (id, config, config_hash, status, max_attempts, "
+                    "created_at, updated_at, duration) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                    (
+                        run_id,
+                        config_json,
+                        config_hash,
+                        JobStatus.queued.value,
+                        max_attempts,
+                        now,
+                        now,
+                        duration,
+                    ),
+                )
+                out.append(
+                    (
+                        dict(db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()),
+                        True,
+                    )
+                )
             return out
 
     @staticmethod
@@ -168,7 +198,9 @@ class Registry:
         row = db.execute(
             "SELECT * FROM runs WHERE config_hash = ? OR id IN "
             "(SELECT run_id FROM run_hashes WHERE config_hash = ?) ORDER BY created_at, rowid "
-            "LIMIT 1", (config_hash, config_hash)).fetchone()
+            "LIMIT 1",
+            (config_hash, config_hash),
+        ).fetchone()
         return dict(row) if row is not None else None
 
     def get(self, run_id: str) -> dict | None:
@@ -198,12 +230,20 @@ class Registry:
                 "attempts = attempts + 1, started_at = COALESCE(started_at, ?), updated_at = ? "
                 "WHERE id = (SELECT id FROM runs WHERE status = 'queued' "
                 "ORDER BY created_at, rowid LIMIT 1) RETURNING *",
-                (owner, now + lease_s, now, now)).fetchone()
+                (owner, now + lease_s, now, now),
+            ).fetchone()
         return dict(row) if row else None
 
-    def heartbeat(self, run_id: str, owner: str, lease_s: float, sim_time: float,
-                  steps_per_s: float | None, eta_s: float | None,
-                  now: float | None = None) -> tuple[bool, bool]:
+    def heartbeat(
+        self,
+        run_id: str,
+        owner: str,
+        lease_s: float,
+        sim_time: float,
+        steps_per_s: float | None,
+        eta_s: float | None,
+        now: float | None = None,
+    ) -> tuple[bool, bool]:
         """Extend the lease and record progress. Returns (still ours, cancel requested)."""
         now = time.time() if now is None else now
         with self._transaction() as db:
@@ -211,21 +251,31 @@ class Registry:
                 "UPDATE runs SET lease_expires_at = ?, sim_time = ?, steps_per_s = ?, eta_s = ?, "
                 "updated_at = ? WHERE id = ? AND lease_owner = ? AND status = 'running' "
                 "RETURNING cancel_requested",
-                (now + lease_s, sim_time, steps_per_s, eta_s, now, run_id, owner)).fetchone()
+                (now + lease_s, sim_time, steps_per_s, eta_s, now, run_id, owner),
+            ).fetchone()
         if row is None:
             return False, False
         return True, bool(row[0])
 
-    def finish(self, run_id: str, owner: str, status: JobStatus, error: str | None = None,
-               sim_time: float | None = None, now: float | None = None) -> bool:
+    def finish(
+        self,
+        run_id: str,
+        owner: str,
+        status: JobStatus,
+        error: str | None = None,
+        sim_time: float | None = None,
+        now: float | None = None,
+    ) -> bool:
         """Record the outcome and clear the lease together; False if the lease was lost."""
         now = time.time() if now is None else now
         with self._transaction() as db:
             cur = db.execute(
-                "UPDATE runs SET status = ?, error = ?, lease_owner = NULL, lease_expires_at = NULL, "
+                "UPDATE runs SET status = ?, error = ?, lease_owner = NULL, "
+                "lease_expires_at = NULL, "
                 "finished_at = ?, updated_at = ?, sim_time = COALESCE(?, sim_time), eta_s = NULL "
                 "WHERE id = ? AND lease_owner = ? AND status = 'running'",
-                (status.value, error, now, now, sim_time, run_id, owner))
+                (status.value, error, now, now, sim_time, run_id, owner),
+            )
         return cur.rowcount == 1
 
     def release(self, run_id: str, owner: str, now: float | None = None) -> bool:
@@ -235,10 +285,12 @@ class Registry:
             cur = db.execute(
                 "UPDATE runs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, "
                 "attempts = MAX(attempts - 1, 0), updated_at = ? "
-                "WHERE id = ? AND lease_owner = ? AND status = 'running'", (now, run_id, owner))
+                "WHERE id = ? AND lease_owner = ? AND status = 'running'",
+                (now, run_id, owner),
+            )
         return cur.rowcount == 1
 
-    def reap(self, now: float | None = None) -> list[str]:
+    def reap(self, now: float | None = None) -> builtins.list[str]:
         """Requeue runs whose lease expired, or fail them once their attempts are used up."""
         now = time.time() if now is None else now
         with self._transaction() as db:
@@ -247,27 +299,42 @@ class Registry:
                 "attempts || ' times (last ' || COALESCE(lease_owner, '?') || ')', "
                 "lease_owner = NULL, lease_expires_at = NULL, finished_at = ?, updated_at = ? "
                 "WHERE status = 'running' AND lease_expires_at < ? AND attempts >= max_attempts "
-                "RETURNING id", (now, now, now)).fetchall()
+                "RETURNING id",
+                (now, now, now),
+            ).fetchall()
             requeued = db.execute(
                 "UPDATE runs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, "
                 "updated_at = ? WHERE status = 'running' AND lease_expires_at < ? RETURNING id",
-                (now, now)).fetchall()
+                (now, now),
+            ).fetchall()
         return [r[0] for r in failed + requeued]
 
     def cancel(self, run_id: str, now: float | None = None) -> dict | None:
         """Cancel a queued run now, or ask the worker of a running one to stop."""
         now = time.time() if now is None else now
         with self._transaction() as db:
-            db.execute("UPDATE runs SET status = 'cancelled', finished_at = ?, updated_at = ? "
-                       "WHERE id = ? AND status = 'queued'", (now, now, run_id))
-            db.execute("UPDATE runs SET cancel_requested = 1, updated_at = ? "
-                       "WHERE id = ? AND status = 'running'", (now, run_id))
+            db.execute(
+                "UPDATE runs SET status = 'cancelled', finished_at = ?, updated_at = ? "
+                "WHERE id = ? AND status = 'queued'",
+                (now, now, run_id),
+            )
+            db.execute(
+                "UPDATE runs SET cancel_requested = 1, updated_at = ? "
+                "WHERE id = ? AND status = 'running'",
+                (now, run_id),
+            )
             row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
         return dict(row) if row else None
 
-    def resume(self, run_id: str, config_json: str | None = None, config_hash: str | None = None,
-               duration: float | None = None, now: float | None = None,
-               max_queued: int | None = None) -> dict | None:
+    def resume(
+        self,
+        run_id: str,
+        config_json: str | None = None,
+        config_hash: str | None = None,
+        duration: float | None = None,
+        now: float | None = None,
+        max_queued: int | None = None,
+    ) -> dict | None:
         """Queue a failed, cancelled or completed run again (optionally with a new config).
 
         The hash it had stays known, so resubmitting the config it was first given finds it.
@@ -277,33 +344,45 @@ class Registry:
         with self._transaction() as db:
             self._make_room(db, 1, max_queued)
             if config_hash is not None:
-                db.execute("INSERT OR IGNORE INTO run_hashes (config_hash, run_id) "
-                           "SELECT config_hash, id FROM runs WHERE id = ? AND config_hash != ? "
-                           "AND status IN ('failed', 'cancelled', 'completed')",
-                           (run_id, config_hash))
+                db.execute(
+                    "INSERT OR IGNORE INTO run_hashes (config_hash, run_id) "
+                    "SELECT config_hash, id FROM runs WHERE id = ? AND config_hash != ? "
+                    "AND status IN ('failed', 'cancelled', 'completed')",
+                    (run_id, config_hash),
+                )
             db.execute(
-                "UPDATE runs SET status = 'queued', attempts = 0, error = NULL, cancel_requested = 0, "
+                "UPDATE runs SET status = 'queued', attempts = 0, error = NULL, "
+                "cancel_requested = 0, "
                 "finished_at = NULL, updated_at = ?, config = COALESCE(?, config), "
                 "config_hash = COALESCE(?, config_hash), duration = COALESCE(?, duration) "
                 "WHERE id = ? AND status IN ('failed', 'cancelled', 'completed')",
-                (now, config_json, config_hash, duration, run_id))
+                (now, config_json, config_hash, duration, run_id),
+            )
             row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
         return dict(row) if row else None
 
     # --- sweeps ----------------------------------------------------------------------------
-    def create_sweep(self, spec: dict, runs: list[tuple[str, dict]], now: float | None = None) -> str:
+    def create_sweep(
+        self, spec: dict, runs: builtins.list[tuple[str, dict]], now: float | None = None
+    ) -> str:
         """A sweep over already submitted runs: [(run_id, varied values), ...] in order."""
         now = time.time() if now is None else now
         sweep_id = new_id()
         with self._transaction() as db:
-            db.execute("INSERT INTO sweeps (id, spec, created_at) VALUES (?, ?, ?)",
-                       (sweep_id, json.dumps(spec), now))
-            db.executemany("INSERT INTO sweep_runs (sweep_id, position, run_id, setting) "
-                           "VALUES (?, ?, ?, ?)",
-                           [(sweep_id, k, rid, json.dumps(s)) for k, (rid, s) in enumerate(runs)])
+            db.execute(
+                "INSERT INTO sweeps (id, spec, created_at) VALUES (?, ?, ?)",
+                (sweep_id, json.dumps(spec), now),
+            )
+            db.executemany(
+                "INSERT INTO sweep_runs (sweep_id, position, run_id, setting) VALUES (?, ?, ?, ?)",
+                [
+                    (sweep_id, k, run_id, json.dumps(setting))
+                    for k, (run_id, setting) in enumerate(runs)
+                ],
+            )
         return sweep_id
 
-    def sweep(self, sweep_id: str) -> tuple[dict, list[tuple[dict, dict]]] | None:
+    def sweep(self, sweep_id: str) -> tuple[dict, builtins.list[tuple[dict, dict]]] | None:
         """(spec, [(varied values, run row), ...]) of a sweep, or None."""
         with self._db() as db:
             row = db.execute("SELECT * FROM sweeps WHERE id = ?", (sweep_id,)).fetchone()
@@ -311,33 +390,44 @@ class Registry:
                 return None
             members = db.execute(
                 "SELECT sweep_runs.setting, runs.* FROM sweep_runs JOIN runs ON runs.id = run_id "
-                "WHERE sweep_id = ? ORDER BY position", (sweep_id,)).fetchall()
+                "WHERE sweep_id = ? ORDER BY position",
+                (sweep_id,),
+            ).fetchall()
         return json.loads(row["spec"]), [(json.loads(m["setting"]), dict(m)) for m in members]
 
     # --- workers ---------------------------------------------------------------------------
-    def worker_seen(self, owner: str, pid: int, run_id: str | None, now: float | None = None) -> None:
+    def worker_seen(
+        self, owner: str, pid: int, run_id: str | None, now: float | None = None
+    ) -> None:
         now = time.time() if now is None else now
         with self._db() as db:
-            db.execute("INSERT INTO workers (owner, pid, seen_at, run_id) VALUES (?, ?, ?, ?) "
-                       "ON CONFLICT(owner) DO UPDATE SET seen_at = excluded.seen_at, "
-                       "run_id = excluded.run_id, pid = excluded.pid", (owner, pid, now, run_id))
+            db.execute(
+                "INSERT INTO workers (owner, pid, seen_at, run_id) VALUES (?, ?, ?, ?) "
+                "ON CONFLICT(owner) DO UPDATE SET seen_at = excluded.seen_at, "
+                "run_id = excluded.run_id, pid = excluded.pid",
+                (owner, pid, now, run_id),
+            )
 
     def worker_gone(self, owner: str) -> None:
         with self._db() as db:
             db.execute("DELETE FROM workers WHERE owner = ?", (owner,))
 
-    def workers(self) -> list[dict]:
+    def workers(self) -> builtins.list[dict]:
         with self._db() as db:
             return [dict(r) for r in db.execute("SELECT * FROM workers")]
 
     def expire_leases_of(self, owner: str) -> None:
         """End the leases of a worker known to be dead (the reaper takes its runs next)."""
         with self._transaction() as db:
-            db.execute("UPDATE runs SET lease_expires_at = 0 WHERE lease_owner = ? "
-                       "AND status = 'running'", (owner,))
+            db.execute(
+                "UPDATE runs SET lease_expires_at = 0 WHERE lease_owner = ? AND status = 'running'",
+                (owner,),
+            )
 
-    def workers_alive(self, within_s: float, now: float | None = None) -> list[dict]:
+    def workers_alive(self, within_s: float, now: float | None = None) -> builtins.list[dict]:
         now = time.time() if now is None else now
         with self._db() as db:
-            return [dict(r) for r in db.execute("SELECT * FROM workers WHERE seen_at >= ?",
-                                                 (now - within_s,))]
+            return [
+                dict(r)
+                for r in db.execute("SELECT * FROM workers WHERE seen_at >= ?", (now - within_s,))
+            ]

@@ -1,6 +1,8 @@
 """`snoflo serve`: the API (uvicorn) and N worker processes on one data directory."""
+
 from __future__ import annotations
 
+import math
 import os
 import signal
 import socket
@@ -36,19 +38,31 @@ class Service:
         self.host, self.port = host, port
         if settings.executor == "dask":
             if not settings.scheduler:
-                raise ValueError("--executor dask needs --scheduler tcp://HOST:PORT (or SNOFLO_SCHEDULER)")
+                raise ValueError(
+                    "--executor dask needs --scheduler tcp://HOST:PORT (or SNOFLO_SCHEDULER)"
+                )
             from .dask_executor import DaskDispatcher
-            self.pool = DaskDispatcher(Path(settings.data_dir), settings.scheduler, settings)
+
+            self.pool: DaskDispatcher | WorkerPool = DaskDispatcher(
+                Path(settings.data_dir), settings.scheduler, settings
+            )
         else:
             self.pool = WorkerPool(Path(settings.data_dir), workers or settings.workers)
         from .api.main import create_app
         from .connections import with_header_deadline
-        self.server = uvicorn.Server(uvicorn.Config(
-            create_app(), host=host, port=port, log_level="warning",
-            http=with_header_deadline(settings.header_timeout_seconds),
-            limit_concurrency=settings.max_connections,
-            timeout_keep_alive=settings.keep_alive_seconds,
-            h11_max_incomplete_event_size=64 * 1024))
+
+        self.server = uvicorn.Server(
+            uvicorn.Config(
+                create_app(),
+                host=host,
+                port=port,
+                log_level="warning",
+                http=with_header_deadline(settings.header_timeout_seconds),
+                limit_concurrency=settings.max_connections,
+                timeout_keep_alive=math.ceil(settings.keep_alive_seconds),
+                h11_max_incomplete_event_size=64 * 1024,
+            )
+        )
         self.thread: threading.Thread | None = None
 
     @property

@@ -1,4 +1,5 @@
 """Service settings, from SNOFLO_* environment variables (or a .env file) with defaults."""
+
 from __future__ import annotations
 
 import os
@@ -16,37 +17,66 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="SNOFLO_", env_file=".env", extra="ignore")
 
     data_dir: Path = Field(Path("snoflo-data"), description="registry and run directories")
-    workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
-                         description="worker processes started by `snoflo serve`")
-    lease_seconds: float = Field(10.0, gt=0, description="a job's lease; a lost worker's job "
-                                                         "is reclaimed this long after its last heartbeat")
+    workers: int = Field(
+        default_factory=lambda: os.cpu_count() or 1,
+        ge=1,
+        description="worker processes started by `snoflo serve`",
+    )
+    lease_seconds: float = Field(
+        10.0,
+        gt=0,
+        description="a job's lease; a lost worker's job "
+        "is reclaimed this long after its last heartbeat",
+    )
     heartbeat_seconds: float = Field(1.0, gt=0, description="between progress reports")
     poll_seconds: float = Field(0.2, gt=0, description="idle worker's wait between claims")
     max_attempts: int = Field(3, ge=1, description="starts of one run before it is failed")
-    worker_nice: int = Field(19, ge=0, le=19, description="niceness of worker processes: the "
-                                                         "API answers first when cores are busy")
+    worker_nice: int = Field(
+        19,
+        ge=0,
+        le=19,
+        description="niceness of worker processes: the API answers first when cores are busy",
+    )
     max_disks: int = Field(100_000, ge=1, description="largest scene accepted")
     max_steps: float = Field(1e10, gt=0, description="largest duration / dt accepted")
     max_duration: float = Field(1000.0, gt=0, description="longest simulated time accepted [s]")
-    max_wall_seconds: float = Field(7 * 86400.0, gt=0, description="largest estimated wall time "
-                                    "of one submission (a run, or a sweep's runs together)")
-    max_output_bytes: float = Field(20e9, gt=0, description="largest estimated output of one "
-                                    "submission: results, checkpoints, snapshots [bytes]")
-    max_queued: int = Field(10_000, ge=1, description="queued runs beyond which submits are refused")
+    max_wall_seconds: float = Field(
+        7 * 86400.0,
+        gt=0,
+        description="largest estimated wall time "
+        "of one submission (a run, or a sweep's runs together)",
+    )
+    max_output_bytes: float = Field(
+        20e9,
+        gt=0,
+        description="largest estimated output of one "
+        "submission: results, checkpoints, snapshots [bytes]",
+    )
+    max_queued: int = Field(
+        10_000, ge=1, description="queued runs beyond which submits are refused"
+    )
     max_sweep_runs: int = Field(1000, ge=1, description="largest sweep accepted")
     max_request_bytes: int = Field(1_000_000, ge=1024, description="largest request body")
-    max_connections: int = Field(256, ge=1, description="open connections beyond which the "
-                                 "server answers 503")
-    header_timeout_seconds: float = Field(10.0, gt=0, description="a request's headers must "
-                                          "arrive within this time of its first byte (or of "
-                                          "the connection), else the connection is closed")
-    body_timeout_seconds: float = Field(30.0, gt=0, description="a request body must arrive "
-                                        "within this time, else 408")
-    keep_alive_seconds: float = Field(5.0, gt=0, description="idle keep-alive connections are "
-                                      "closed after this time")
+    max_connections: int = Field(
+        256, ge=1, description="open connections beyond which the server answers 503"
+    )
+    header_timeout_seconds: float = Field(
+        10.0,
+        gt=0,
+        description="a request's headers must "
+        "arrive within this time of its first byte (or of "
+        "the connection), else the connection is closed",
+    )
+    body_timeout_seconds: float = Field(
+        30.0, gt=0, description="a request body must arrive within this time, else 408"
+    )
+    keep_alive_seconds: float = Field(
+        5.0, gt=0, description="idle keep-alive connections are closed after this time"
+    )
     token: str | None = Field(None, description="bearer token required on mutating endpoints")
-    executor: Literal["local", "dask"] = Field("local", description="local worker processes, "
-                                                                   "or a dask.distributed cluster")
+    executor: Literal["local", "dask"] = Field(
+        "local", description="local worker processes, or a dask.distributed cluster"
+    )
     scheduler: str | None = Field(None, description="Dask scheduler address, tcp://HOST:PORT")
 
 

@@ -1,8 +1,9 @@
 """Starting and watching worker processes: a dead worker is replaced, its job reclaimed.
 
-Each worker is its own process (`python -m service.worker DATA`), never the API's: CPU-bound
+Each worker is its own process (`python -m snoflo.service.worker DATA`), never the API's: CPU-bound
 work stays off the server's event loop and thread pool. Numba threads x workers <= cores.
 """
+
 from __future__ import annotations
 
 import logging
@@ -58,8 +59,11 @@ def forget_dead_local_workers(registry: Registry) -> int:
     """Drop the registry's rows of this host's workers that no longer exist (killed with an
     earlier supervisor) and expire their leases at once, so their runs are taken up again
     now rather than a lease later. Returns how many were found."""
-    dead = [w["owner"] for w in registry.workers()
-            if (pid := local_pid(w["owner"])) is not None and not pid_alive(pid)]
+    dead = [
+        w["owner"]
+        for w in registry.workers()
+        if (pid := local_pid(w["owner"])) is not None and not pid_alive(pid)
+    ]
     for owner in dead:
         registry.expire_leases_of(owner)
         registry.worker_gone(owner)
@@ -81,13 +85,17 @@ class WorkerPool:
         self._watch: threading.Thread | None = None
 
     def _spawn(self) -> subprocess.Popen:
-        return subprocess.Popen([sys.executable, "-m", "service.worker", str(self.data_dir)],
-                                env=worker_env(self.n))
+        return subprocess.Popen(
+            [sys.executable, "-m", "snoflo.service.worker", str(self.data_dir)],
+            env=worker_env(self.n),
+        )
 
     def start(self) -> None:
         forget_dead_local_workers(Registry(self.data_dir))
         self.procs = [self._spawn() for _ in range(self.n)]
-        self._watch = threading.Thread(target=self._watch_loop, name="snoflo-supervisor", daemon=True)
+        self._watch = threading.Thread(
+            target=self._watch_loop, name="snoflo-supervisor", daemon=True
+        )
         self._watch.start()
 
     def _watch_loop(self) -> None:
@@ -95,7 +103,9 @@ class WorkerPool:
         while not self._stop.wait(self.check_seconds):
             for k, proc in enumerate(self.procs):
                 if proc.poll() is not None and not self._stop.is_set():
-                    log.warning("worker pid %d exited with %s; starting another", proc.pid, proc.returncode)
+                    log.warning(
+                        "worker pid %d exited with %s; starting another", proc.pid, proc.returncode
+                    )
                     self.procs[k] = self._spawn()
                     self.restarts += 1
             registry.reap()

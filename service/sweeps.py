@@ -1,5 +1,6 @@
 """Sweeps: a base config and dotted fields to vary, expanded into one run per combination;
 and the thesis-style table of their results."""
+
 from __future__ import annotations
 
 import copy
@@ -8,8 +9,8 @@ import io
 import itertools
 import math
 
-from solver.config import RunConfig
-from solver.summary import TABLE_COLUMNS, mean_and_error
+from snoflo.solver.config import RunConfig
+from snoflo.solver.summary import TABLE_COLUMNS, mean_and_error
 
 
 def set_dotted(data: dict, path: str, value) -> None:
@@ -32,7 +33,7 @@ def expand(base: RunConfig, vary: dict[str, list]) -> list[tuple[dict, RunConfig
     out = []
     for values in itertools.product(*(vary[n] for n in names)):
         data = copy.deepcopy(base_data)
-        setting = dict(zip(names, values))
+        setting = dict(zip(names, values, strict=True))
         for name, value in setting.items():
             set_dotted(data, name, value)
         if "drive.shear_speed_d_per_s" in setting:
@@ -51,7 +52,8 @@ def expand(base: RunConfig, vary: dict[str, list]) -> list[tuple[dict, RunConfig
 
 
 def table_rows(members: list[tuple[dict, dict, dict | None]]) -> list[dict]:
-    """Rows of (setting, run row, summary or None): each quantity as mean, uncertainty, intervals."""
+    """Rows of (setting, run row, summary or None): each quantity as mean, uncertainty,
+    intervals."""
     rows = []
     for setting, run, summary in members:
         row = {**setting, "run_id": run["id"], "status": run["status"]}
@@ -91,7 +93,12 @@ def to_markdown(rows: list[dict], varied: list[str]) -> str:
         cells = [str(r[v]) for v in varied] + [r["status"]]
         for q in TABLE_COLUMNS:
             m, e = r[q]["mean"], r[q]["uncertainty"]
-            cells.append("" if not math.isfinite(m) else
-                         f"{m:.4g} ± {e:.2g}" if math.isfinite(e) else f"{m:.4g}")
+            cells.append(
+                ""
+                if not math.isfinite(m)
+                else f"{m:.4g} ± {e:.2g}"
+                if math.isfinite(e)
+                else f"{m:.4g}"
+            )
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -6,8 +6,9 @@ memory) the heartbeats stop, the lease expires, and any worker's reaper puts the
 the queue, to be resumed from its newest checkpoint. SIGTERM stops the worker gracefully: the
 running job goes back to the queue without using an attempt.
 
-    python -m service.worker DATA_DIR
+    python -m snoflo.service.worker DATA_DIR
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -87,7 +88,9 @@ class Worker:
         """Work until stopped (or, with `burst`, until the queue is empty)."""
         try:
             while not self.stopping.is_set():
-                if not self.run_once() and (burst or self.stopping.wait(self.settings.poll_seconds)):
+                if not self.run_once() and (
+                    burst or self.stopping.wait(self.settings.poll_seconds)
+                ):
                     break
         finally:
             self.registry.worker_gone(self.owner)
@@ -100,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     """Run one worker process on DATA_DIR until SIGTERM or SIGINT."""
     argv = sys.argv[1:] if argv is None else argv
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s %(message)s")
-    settings = get_settings().model_copy(update={"data_dir": Path(argv[0])}) if argv else get_settings()
+    settings = (
+        get_settings().model_copy(update={"data_dir": Path(argv[0])}) if argv else get_settings()
+    )
     if os.environ.get(PARENT_ENV):
         die_with_parent(int(os.environ[PARENT_ENV]))
     os.nice(settings.worker_nice)

@@ -2,93 +2,154 @@
 calibration of K2 for a wanted restitution (the thesis found K1/K2 = 0.45 by trial).
 
 Two free disks approach along the line of centres at relative speed V (centre-of-mass
-frame), or one disk hits a fixed wall disk at speed V; the run starts at first touch.
+frame), or one disk hits a fixed floor disk at speed V; the run starts at first touch. The
+pair sits in a shear cell of its own, with no drive and no gravity, and advances with the
+very step functions of the time loop (solver.steps).
 """
+
 from __future__ import annotations
 
 import math
 
-from .contact import pair_force
+import numpy as np
+
+from . import records as rec
+from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
+from .geometry import min_image
 from .jit import kernel
-from .layout import INT_VERLET, LAW_SNOFLO1988, LAW_WALTON_BRAUN
+from .params import Params
+from .state import SolverState, all_pairs, empty_history
+from .steps import snoflo1988_step, verlet_step
+from .workspace import make_workspace
 
 _MAX_STEPS = 10_000_000
+#: wall disks per row of the cell the collision runs in (the walls stay out of reach)
+_CELL_WIDTH = 4
+
+
+def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed):
+    """Parameters and state of two free disks touching head-on at (d, 3d) and (2d, 3d), each
+    approaching at speed / 2, or of one disk falling at `speed` onto floor disk 0."""
+    prm = Params(
+        d=d,
+        mass=mass,
+        k1=k1,
+        k2=k2,
+        plastic=1.0 - k1 / k2,
+        period=_CELL_WIDTH * d,
+        n_wall=_CELL_WIDTH,
+        u=0.0,
+        m_top=1.0,
+        g=0.0,
+        g_disks=0.0,
+        dt=dt,
+        law=CONTACT_LAWS[law],
+        integrator=INTEGRATORS[integrator],
+        free_flight=False,
+        overlap_max=math.inf,
+        y_ceiling=20.0 * d,
+        profile_dt=math.inf,
+        bin_h=d,
+        skin=0.3 * d,
+        verlet_list=False,
+        x_floor=0.0,
+        parts=1,
+    )
+    if wall:
+        pos = np.array([[0.5 * d, d]])
+        vel = np.array([[0.0, -speed]])
+    else:
+        pos = np.array([[d, 3.0 * d], [2.0 * d, 3.0 * d]])
+        vel = np.array([[0.5 * speed, 0.0], [-0.5 * speed, 0.0]])
+    pair_i, pair_j = all_pairs(len(pos), _CELL_WIDTH)
+    top = rec.record(rec.TOP)
+    top["y"] = 10.0 * d
+    counters = rec.record(rec.COUNTERS)
+    counters["n_pairs"] = len(pair_i)
+    state = SolverState(
+        pos=pos,
+        vel=vel,
+        acc=np.zeros_like(pos),
+        top=top,
+        clock=rec.record(rec.CLOCK),
+        counters=counters,
+        pair_i=pair_i,
+        pair_j=pair_j,
+        pair_hist=empty_history(len(pair_i)),
+        ref_pos=pos.copy(),
+        sums=rec.record(rec.SUMS),
+        profile=np.zeros(1, dtype=rec.PROFILE),
+    )
+    return prm, state
 
 
 @kernel
-def _collide(law, integrator, k1, k2, mass, wall, d, dt, speed):
-    """Returns (restitution, contact time [s], max overlap [m], steps) of one collision."""
-    m1 = mass
-    inv_m2 = 0.0 if wall else 1.0 / mass
-    x1 = 0.0
-    x2 = d
-    v1 = speed if wall else 0.5 * speed
-    v2 = 0.0 if wall else -0.5 * speed
-    a1 = 0.0
-    a2 = 0.0
-    dmax, d0, s1, s2, f = 0.0, 0.0, math.inf, math.inf, 0.0
-    plastic = 1.0 - k1 / k2
-    t = 0.0
+def _separation(pos, wall, period):
+    """Centre distance of the colliding pair (list entry 0) [m]."""
+    if wall:
+        return pos[0, 1]
+    return min_image(pos[1, 0] - pos[0, 0], period)
+
+
+@kernel
+def _collide(st, prm, ws, info, speed, wall):
+    """Step until the contact of pair 0 ends; returns (restitution, contact time [s],
+    max overlap [m], steps), NaNs if it never ends or a step fails."""
+    h = st.pair_hist
     f_prev = 0.0
     max_overlap = 0.0
     touched = False
     # forces are evaluated at the end of a Verlet step but at the start of a 1988 step
-    dt_lag = 0.0 if integrator == INT_VERLET else dt
-    s_eval = d
+    verlet = prm.integrator == INT_VERLET
+    dt_lag = 0.0 if verlet else prm.dt
     for step in range(_MAX_STEPS):
-        if integrator == INT_VERLET:
-            x1 += v1 * dt + 0.5 * a1 * dt * dt
-            x2 += v2 * dt + 0.5 * a2 * dt * dt
-            s = x2 - x1
-            s_eval = s
-            force, _, _, dmax, d0, s1, s2, f = pair_force(s, dmax, d0, s1, s2, f, law, d, k1, k2, plastic)
-            b1 = -force / m1
-            b2 = force * inv_m2
-            v1 += 0.5 * (a1 + b1) * dt
-            v2 += 0.5 * (a2 + b2) * dt
-            a1, a2 = b1, b2
+        s_eval = _separation(st.pos, wall, prm.period)
+        if verlet:
+            status = verlet_step(st, prm, ws, info[0], math.inf)
+            s_eval = _separation(st.pos, wall, prm.period)
         else:
-            s = x2 - x1
-            s_eval = s
-            force, _, _, dmax, d0, s1, s2, f = pair_force(s, dmax, d0, s1, s2, f, law, d, k1, k2, plastic)
-            a1 = -force / m1
-            a2 = force * inv_m2
-            x1 += v1 * dt + 0.5 * a1 * dt * dt
-            x2 += v2 * dt + 0.5 * a2 * dt * dt
-            v1 += a1 * dt
-            v2 += a2 * dt
-        t += dt
-        if d - s > max_overlap:
-            max_overlap = d - s
+            status = snoflo1988_step(st, prm, ws, info[0], math.inf)
+        if status != OK:
+            break
+        t = st.clock[0].t
+        force = h[0].f
+        if prm.d - s_eval > max_overlap:
+            max_overlap = prm.d - s_eval
         if force > 0.0:
             touched = True
         elif touched:
             # the force is linear in the overlap here: interpolate its zero crossing
-            raw = k2 * (d - s_eval - d0)
-            t_end = t - dt + dt * f_prev / (f_prev - raw) if f_prev > raw else t
-            return (v2 - v1) / speed, t_end - dt_lag, max_overlap, step + 1
+            raw = prm.k2 * (prm.d - s_eval - h[0].d0)
+            t_end = t - prm.dt + prm.dt * f_prev / (f_prev - raw) if f_prev > raw else t
+            rebound = st.vel[0, 1] if wall else st.vel[1, 0] - st.vel[0, 0]
+            return rebound / speed, t_end - dt_lag, max_overlap, step + 1
         f_prev = force
     return math.nan, math.nan, max_overlap, _MAX_STEPS
 
 
-def _law_code(law: str) -> int:
-    return {"walton_braun": LAW_WALTON_BRAUN, "snoflo1988": LAW_SNOFLO1988}[law]
-
-
-def _integrator_code(integrator: str) -> int:
-    return {"verlet": INT_VERLET, "snoflo1988": 1}[integrator]
-
-
-def collide(k_load: float, k_unload: float, mass: float, dt: float, speed: float,
-            integrator: str = "verlet", contact_law: str = "walton_braun",
-            wall: bool = False, diameter: float = 0.001) -> dict:
+def collide(
+    k_load: float,
+    k_unload: float,
+    mass: float,
+    dt: float,
+    speed: float,
+    integrator: str = "verlet",
+    contact_law: str = "walton_braun",
+    wall: bool = False,
+    diameter: float = 0.001,
+) -> dict:
     """Simulate one head-on collision; returns measured and analytic figures (SI units)."""
     if not (0 < k_load <= k_unload):
         raise ValueError(f"need 0 < k_load <= k_unload, got {k_load:g} and {k_unload:g} N/m")
     if min(mass, dt, speed, diameter) <= 0:
         raise ValueError("mass, dt, speed and diameter must be positive")
-    e, t_c, overlap, steps = _collide(_law_code(contact_law), _integrator_code(integrator),
-                                      k_load, k_unload, mass, wall, diameter, dt, speed)
+    if contact_law not in CONTACT_LAWS or integrator not in INTEGRATORS:
+        raise ValueError(f"unknown contact law {contact_law!r} or integrator {integrator!r}")
+    prm, state = _pair_scene(
+        k_load, k_unload, mass, dt, contact_law, integrator, wall, diameter, speed
+    )
+    ws = make_workspace(len(state.pos), prm, len(state.pair_i))
+    e, t_c, overlap, steps = _collide(state, prm, ws, rec.record(rec.INFO), speed, wall)
     mu = mass if wall else 0.5 * mass
     return {
         "restitution": float(e),
@@ -96,25 +157,38 @@ def collide(k_load: float, k_unload: float, mass: float, dt: float, speed: float
         "max_overlap": float(overlap),
         "steps": int(steps),
         "analytic_restitution": math.sqrt(k_load / k_unload),
-        "analytic_contact_time": 0.5 * math.pi * (math.sqrt(mu / k_load) + math.sqrt(mu / k_unload)),
+        "analytic_contact_time": 0.5
+        * math.pi
+        * (math.sqrt(mu / k_load) + math.sqrt(mu / k_unload)),
         "analytic_max_overlap": speed * math.sqrt(mu / k_load),
     }
 
 
-def calibrate(restitution: float, k_load: float, mass: float, dt: float,
-              integrator: str = "verlet", contact_law: str = "walton_braun",
-              wall: bool = False, speed: float = 1.0) -> dict:
+def calibrate(
+    restitution: float,
+    k_load: float,
+    mass: float,
+    dt: float,
+    integrator: str = "verlet",
+    contact_law: str = "walton_braun",
+    wall: bool = False,
+    speed: float = 1.0,
+) -> dict:
     """The K2 for which the simulated collision has the wanted restitution (bisection on K1/K2)."""
     if not 0 < restitution <= 1:
         raise ValueError(f"restitution must be in (0, 1], got {restitution}")
 
     def measured(ratio: float) -> float:
-        return collide(k_load, k_load / ratio, mass, dt, speed, integrator, contact_law, wall)["restitution"]
+        return collide(k_load, k_load / ratio, mass, dt, speed, integrator, contact_law, wall)[
+            "restitution"
+        ]
 
     lo, hi = 1e-6, 1.0
     if measured(hi) < restitution:
-        raise ValueError(f"restitution {restitution} is out of reach: K1/K2 = 1 gives "
-                         f"{measured(hi):.4f} with this integrator and step")
+        raise ValueError(
+            f"restitution {restitution} is out of reach: K1/K2 = 1 gives "
+            f"{measured(hi):.4f} with this integrator and step"
+        )
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         if measured(mid) < restitution:
@@ -122,5 +196,9 @@ def calibrate(restitution: float, k_load: float, mass: float, dt: float,
         else:
             hi = mid
     ratio = 0.5 * (lo + hi)
-    return {"k_unload": k_load / ratio, "k_ratio": ratio, "restitution": measured(ratio),
-            "analytic_k_ratio": restitution**2}
+    return {
+        "k_unload": k_load / ratio,
+        "k_ratio": ratio,
+        "restitution": measured(ratio),
+        "analytic_k_ratio": restitution**2,
+    }

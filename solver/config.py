@@ -2,6 +2,7 @@
 
 Every field states its unit. Invalid input is rejected with the field and the bound it broke.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -9,8 +10,10 @@ import json
 import math
 import sys
 import tomllib
+from collections.abc import Mapping
+from functools import cached_property
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -20,7 +23,8 @@ MAX_BOUNDARIES = 10**6
 MAX_PARTITIONS = 64
 #: largest memory one run may need; a worker on a 24 GiB machine runs two at once [bytes]
 MAX_RUN_BYTES = 4 * 2**30
-#: measured memory per free disk at 10^5 disks: state, pair list, cells, copies (bench.checkpoints) [bytes]
+#: measured memory per free disk at 10^5 disks: state, pair list, cells, copies
+#: (bench.checkpoints) [bytes]
 BYTES_PER_DISK = 900
 #: per wall disk (floor and block rows) [bytes]
 BYTES_PER_WALL_DISK = 64
@@ -42,13 +46,24 @@ class _Section(BaseModel):
 class SceneConfig(_Section):
     """Geometry of the shear cell, in disk diameters."""
 
-    width: int = Field(4, ge=3, le=1_000_000,
-                       description="wall disks per row W (TWID); cell period L = W d [-]")
-    rows: int = Field(3, ge=1, le=10_000, description="rows of the initial free-disk lattice (NHT) [-]")
-    cols: int = Field(3, ge=1, le=1_000_000,
-                      description="columns of the initial free-disk lattice (NWID), at most width [-]")
-    jitter: float = Field(0.0, ge=0.0, le=0.05,
-                          description="random initial displacement, uniform in +-jitter d, seeded by run.seed [d]")
+    width: int = Field(
+        4, ge=3, le=1_000_000, description="wall disks per row W (TWID); cell period L = W d [-]"
+    )
+    rows: int = Field(
+        3, ge=1, le=10_000, description="rows of the initial free-disk lattice (NHT) [-]"
+    )
+    cols: int = Field(
+        3,
+        ge=1,
+        le=1_000_000,
+        description="columns of the initial free-disk lattice (NWID), at most width [-]",
+    )
+    jitter: float = Field(
+        0.0,
+        ge=0.0,
+        le=0.05,
+        description="random initial displacement, uniform in +-jitter d, seeded by run.seed [d]",
+    )
 
 
 class ParticlesConfig(_Section):
@@ -58,19 +73,27 @@ class ParticlesConfig(_Section):
     mass: float = Field(5e-7, ge=1e-18, le=1e3, description="disk mass m (M) [kg]")
     k_load: float = Field(45000.0, ge=1e-6, le=1e12, description="loading stiffness K1 [N/m]")
     restitution: float | None = Field(
-        None, ge=0.01, le=1.0,
-        description="binary-collision restitution e; sets K2 = K1 / e^2 (default 0.7) [-]")
+        None,
+        ge=0.01,
+        le=1.0,
+        description="binary-collision restitution e; sets K2 = K1 / e^2 (default 0.7) [-]",
+    )
     k_unload: float | None = Field(
-        None, ge=1e-6, le=1e14,
-        description="unloading stiffness K2 >= K1, instead of restitution [N/m]")
+        None,
+        ge=1e-6,
+        le=1e14,
+        description="unloading stiffness K2 >= K1, instead of restitution [N/m]",
+    )
 
     @model_validator(mode="after")
-    def _one_unloading_rule(self) -> "ParticlesConfig":
+    def _one_unloading_rule(self) -> ParticlesConfig:
         if self.restitution is not None and self.k_unload is not None:
             raise ValueError("give particles.restitution or particles.k_unload, not both")
         if self.k_unload is not None and self.k_unload < self.k_load:
-            raise ValueError(f"particles.k_unload = {self.k_unload:g} N/m must be >= "
-                             f"particles.k_load = {self.k_load:g} N/m (restitution <= 1)")
+            raise ValueError(
+                f"particles.k_unload = {self.k_unload:g} N/m must be >= "
+                f"particles.k_load = {self.k_load:g} N/m (restitution <= 1)"
+            )
         return self
 
     @property
@@ -86,16 +109,29 @@ class DriveConfig(_Section):
     """How the top block drives the flow."""
 
     shear_speed: float | None = Field(
-        None, ge=0.0, le=1e4, description="horizontal speed of the top block u (VXT), default 5 [m/s]")
+        None,
+        ge=0.0,
+        le=1e4,
+        description="horizontal speed of the top block u (VXT), default 5 [m/s]",
+    )
     shear_speed_d_per_s: float | None = Field(
-        None, ge=0.0, le=1e9, description="the same in diameters per second, instead of shear_speed [d/s]")
-    overburden: float = Field(2000.0, gt=0.0, le=1e10,
-                              description="overburden pressure P; m_top = P W d^2 / g [Pa]")
-    gravity: float = Field(9.81, gt=0.0, le=1e4, description="gravity on the top block g (G) [m/s^2]")
-    gravity_on_disks: bool = Field(False, description="let gravity act on the free disks too (not in the thesis)")
+        None,
+        ge=0.0,
+        le=1e9,
+        description="the same in diameters per second, instead of shear_speed [d/s]",
+    )
+    overburden: float = Field(
+        2000.0, gt=0.0, le=1e10, description="overburden pressure P; m_top = P W d^2 / g [Pa]"
+    )
+    gravity: float = Field(
+        9.81, gt=0.0, le=1e4, description="gravity on the top block g (G) [m/s^2]"
+    )
+    gravity_on_disks: bool = Field(
+        False, description="let gravity act on the free disks too (not in the thesis)"
+    )
 
     @model_validator(mode="after")
-    def _one_speed(self) -> "DriveConfig":
+    def _one_speed(self) -> DriveConfig:
         if self.shear_speed is not None and self.shear_speed_d_per_s is not None:
             raise ValueError("give drive.shear_speed or drive.shear_speed_d_per_s, not both")
         return self
@@ -104,30 +140,50 @@ class DriveConfig(_Section):
 class NumericsConfig(_Section):
     """Integration and search."""
 
-    dt: float = Field(1e-7, gt=0.0, le=1.0, description="fixed time step while contacts are active (STEP) [s]")
+    dt: float = Field(
+        1e-7, gt=0.0, le=1.0, description="fixed time step while contacts are active (STEP) [s]"
+    )
     integrator: Literal["verlet", "snoflo1988"] = Field(
-        "verlet", description="velocity Verlet, or the thesis's x += v dt + a dt^2/2, v += a dt")
+        "verlet", description="velocity Verlet, or the thesis's x += v dt + a dt^2/2, v += a dt"
+    )
     contact_law: Literal["walton_braun", "snoflo1988"] = Field(
-        "walton_braun", description="documented Walton-Braun law, or the rule the thesis's program ran")
+        "walton_braun",
+        description="documented Walton-Braun law, or the rule the thesis's program ran",
+    )
     free_flight: bool = Field(True, description="jump across stretches with no overlapping pair")
-    check_stability: bool = Field(True, description="reject dt beyond the integrator's stability limit")
+    check_stability: bool = Field(
+        True, description="reject dt beyond the integrator's stability limit"
+    )
     neighbour_search: Literal["auto", "all_pairs", "cell_list"] = Field(
-        "auto", description="all_pairs: every pair at every step (O(N^2) reference); cell_list: "
-                            "a cell-built Verlet list (O(N)); auto: cell_list, the faster one from nine disks up")
+        "auto",
+        description="all_pairs: every pair at every step (O(N^2) reference); cell_list: "
+        "a cell-built Verlet list (O(N)); auto: cell_list, the faster one from nine disks up",
+    )
     skin: float = Field(0.3, gt=0.0, le=0.45, description="Verlet-list skin [d]")
     partitions: int | None = Field(
-        None, ge=1, le=MAX_PARTITIONS,
+        None,
+        ge=1,
+        le=MAX_PARTITIONS,
         description="disk index ranges whose forces are summed separately, so that threads can "
-                    "share a step; results depend on it, never on the thread count; default "
-                    f"1 below {PARTITION_FROM} free disks, else 2 [-]")
-    overlap_limit: float = Field(0.1, gt=0.0, le=0.5,
-                                 description="largest overlap treated as valid soft-disk contact [d]")
+        "share a step; results depend on it, never on the thread count; default "
+        f"1 below {PARTITION_FROM} free disks, else 2 [-]",
+    )
+    overlap_limit: float = Field(
+        0.1, gt=0.0, le=0.5, description="largest overlap treated as valid soft-disk contact [d]"
+    )
     max_energy_created: float = Field(
-        0.5, gt=0.0, le=10.0,
+        0.5,
+        gt=0.0,
+        le=10.0,
         description="energy an interval may gain beyond its input before the run is failed, "
-                    "as a fraction of that input (an unstable step creates energy) [-]")
+        "as a fraction of that input (an unstable step creates energy) [-]",
+    )
     max_flow_depth: float | None = Field(
-        None, gt=1.0, le=1e6, description="top-block height at which it has flown off, default 4 (rows + 1) [d]")
+        None,
+        gt=1.0,
+        le=1e6,
+        description="top-block height at which it has flown off, default 4 (rows + 1) [d]",
+    )
 
 
 class RunOptions(_Section):
@@ -137,14 +193,21 @@ class RunOptions(_Section):
     interval: float = Field(0.5, gt=0.0, le=1e4, description="averaging interval (LOOP) [s]")
     seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of the initial jitter [-]")
     warmup_intervals: int = Field(0, ge=0, description="intervals left out of the run's mean [-]")
-    profile_bin: float = Field(0.25, gt=0.0, le=10.0, description="height of the y-profile bins [d]")
-    profile_every: float = Field(1e-5, gt=0.0, le=1.0,
-                                 description="simulated time between profile samples [s]")
+    profile_bin: float = Field(
+        0.25, gt=0.0, le=10.0, description="height of the y-profile bins [d]"
+    )
+    profile_every: float = Field(
+        1e-5, gt=0.0, le=1.0, description="simulated time between profile samples [s]"
+    )
     checkpoint_every: float | None = Field(
-        None, gt=0.0, le=1e4,
-        description="simulated time between checkpoints, besides every interval end [s]")
+        None,
+        gt=0.0,
+        le=1e4,
+        description="simulated time between checkpoints, besides every interval end [s]",
+    )
     snapshot_every: float | None = Field(
-        None, gt=0.0, le=1e4, description="simulated time between particle snapshots (H5MD) [s]")
+        None, gt=0.0, le=1e4, description="simulated time between particle snapshots (H5MD) [s]"
+    )
 
 
 class RunConfig(_Section):
@@ -157,46 +220,74 @@ class RunConfig(_Section):
     run: RunOptions = RunOptions()
 
     @model_validator(mode="after")
-    def _consistent(self) -> "RunConfig":
-        sc, rn = self.scene, self.run
+    def _consistent(self) -> RunConfig:
+        sc = self.scene
         if sc.cols > sc.width:
-            raise ValueError(f"scene.cols = {sc.cols} is wider than the cell: at most scene.width = {sc.width}")
+            raise ValueError(
+                f"scene.cols = {sc.cols} is wider than the cell: at most scene.width = {sc.width}"
+            )
         if self.n_free > MAX_FREE_DISKS:
-            raise ValueError(f"scene.rows x scene.cols = {self.n_free} free disks exceeds {MAX_FREE_DISKS}")
+            raise ValueError(
+                f"scene.rows x scene.cols = {self.n_free} free disks exceeds {MAX_FREE_DISKS}"
+            )
         if self.numerics.partitions is not None and self.numerics.partitions > self.n_free:
-            raise ValueError(f"numerics.partitions = {self.numerics.partitions} exceeds the "
-                             f"{self.n_free} free disks")
-        if rn.interval > rn.duration:
-            raise ValueError(f"run.interval = {rn.interval:g} s exceeds run.duration = {rn.duration:g} s")
-        n = rn.duration / rn.interval
-        if not n <= MAX_BOUNDARIES:
-            raise ValueError(f"run.interval = {rn.interval:g} s gives more than {MAX_BOUNDARIES} "
-                             f"intervals in run.duration = {rn.duration:g} s")
-        if abs(n - round(n)) > 1e-9 * n:
-            raise ValueError(f"run.duration = {rn.duration:g} s is not a whole number of "
-                             f"run.interval = {rn.interval:g} s")
-        if rn.warmup_intervals >= self.n_intervals:
-            raise ValueError(f"run.warmup_intervals = {rn.warmup_intervals} leaves none of the "
-                             f"{self.n_intervals} intervals")
-        for name in ("checkpoint_every", "snapshot_every"):
-            every = getattr(rn, name)
-            if every is not None and rn.duration / every > MAX_BOUNDARIES:
-                raise ValueError(f"run.{name} = {every:g} s gives more than {MAX_BOUNDARIES} "
-                                 f"boundaries in run.duration = {rn.duration:g} s")
+            raise ValueError(
+                f"numerics.partitions = {self.numerics.partitions} exceeds the "
+                f"{self.n_free} free disks"
+            )
+        self._check_schedule()
         if self.expected_steps > MAX_STEPS:
-            raise ValueError(f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds {MAX_STEPS:.0e}")
+            raise ValueError(
+                f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds "
+                f"{MAX_STEPS:.0e}"
+            )
         if not self.contact_time > 0.0:
-            raise ValueError(f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
-                             "gives no resolvable contact time")
+            raise ValueError(
+                f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
+                "gives no resolvable contact time"
+            )
         self._check_representable()
         limit = self.stability_limit
         if self.numerics.check_stability and self.dt_over_tc > limit:
             raise ValueError(
-                f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, above the "
+                f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, "
+                "above the "
                 f"{self.numerics.integrator} stability limit {limit:.3g} (omega_max dt < 2 for "
                 f"K2 = {self.particles.k2:.4g} N/m {self._lightest_contact}): use dt <= "
-                f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false")
+                f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false"
+            )
         return self
+
+    def _check_schedule(self) -> None:
+        """Refuse durations, intervals and output times that make no schedule."""
+        rn = self.run
+        if rn.interval > rn.duration:
+            raise ValueError(
+                f"run.interval = {rn.interval:g} s exceeds run.duration = {rn.duration:g} s"
+            )
+        n = rn.duration / rn.interval
+        if not n <= MAX_BOUNDARIES:
+            raise ValueError(
+                f"run.interval = {rn.interval:g} s gives more than {MAX_BOUNDARIES} "
+                f"intervals in run.duration = {rn.duration:g} s"
+            )
+        if abs(n - round(n)) > 1e-9 * n:
+            raise ValueError(
+                f"run.duration = {rn.duration:g} s is not a whole number of "
+                f"run.interval = {rn.interval:g} s"
+            )
+        if rn.warmup_intervals >= self.n_intervals:
+            raise ValueError(
+                f"run.warmup_intervals = {rn.warmup_intervals} leaves none of the "
+                f"{self.n_intervals} intervals"
+            )
+        for name in ("checkpoint_every", "snapshot_every"):
+            every = getattr(rn, name)
+            if every is not None and rn.duration / every > MAX_BOUNDARIES:
+                raise ValueError(
+                    f"run.{name} = {every:g} s gives more than {MAX_BOUNDARIES} "
+                    f"boundaries in run.duration = {rn.duration:g} s"
+                )
 
     def _check_representable(self) -> None:
         """Refuse configs whose derived quantities or arrays a worker cannot hold."""
@@ -204,23 +295,32 @@ class RunConfig(_Section):
         if not (math.isfinite(m_top) and m_top >= sys.float_info.min):
             raise ValueError(
                 f"drive.overburden = {self.drive.overburden:g} Pa gives a top-block mass m_top = "
-                f"P W d^2 / g = {m_top:g} kg, which is not a positive finite number")
-        for name, value in (("contact time", self.contact_time), ("dt/t_c", self.dt_over_tc),
-                            ("top-block contact time", self.contact_time_for(self.block_reduced_mass))):
+                f"P W d^2 / g = {m_top:g} kg, which is not a positive finite number"
+            )
+        for name, value in (
+            ("contact time", self.contact_time),
+            ("dt/t_c", self.dt_over_tc),
+            ("top-block contact time", self.contact_time_for(self.block_reduced_mass)),
+        ):
             if not (math.isfinite(value) and value >= sys.float_info.min):
-                raise ValueError(f"the {name} of this config is {value:g}: not a positive finite "
-                                 "number (check particles.mass, k_load and numerics.dt)")
+                raise ValueError(
+                    f"the {name} of this config is {value:g}: not a positive finite "
+                    "number (check particles.mass, k_load and numerics.dt)"
+                )
         bins = self.ceiling_d / self.run.profile_bin
         if not bins <= MAX_RUN_BYTES / BYTES_PER_BIN:
-            raise ValueError(f"run.profile_bin = {self.run.profile_bin:g} d gives {bins:.3g} profile "
-                             f"bins up to the ceiling at {self.ceiling_d:g} d, beyond what a run can hold")
+            raise ValueError(
+                f"run.profile_bin = {self.run.profile_bin:g} d gives {bins:.3g} profile "
+                f"bins up to the ceiling at {self.ceiling_d:g} d, beyond what a run can hold"
+            )
         need = self.memory_bytes
         if need > MAX_RUN_BYTES:
             raise ValueError(
                 f"this run needs about {need / 2**30:.3g} GiB of memory ({self.n_free} free disks, "
                 f"{self.profile_bins} profile bins x {self.n_intervals} intervals), more than the "
                 f"{MAX_RUN_BYTES / 2**30:g} GiB a run may use: fewer disks or intervals, or a "
-                "coarser run.profile_bin")
+                "coarser run.profile_bin"
+            )
 
     # --- derived values ---------------------------------------------------------------------
     @property
@@ -298,8 +398,12 @@ class RunConfig(_Section):
     def memory_bytes(self) -> float:
         """Estimated memory of the run in a worker: state, list, run record [bytes]."""
         bins, n = self.ceiling_d / self.run.profile_bin, self.n_intervals
-        return (BYTES_PER_DISK * self.n_free + BYTES_PER_WALL_DISK * 2 * self.scene.width
-                + bins * (BYTES_PER_BIN + BYTES_PER_BIN_INTERVAL * n) + BYTES_PER_INTERVAL * n)
+        return (
+            BYTES_PER_DISK * self.n_free
+            + BYTES_PER_WALL_DISK * 2 * self.scene.width
+            + bins * (BYTES_PER_BIN + BYTES_PER_BIN_INTERVAL * n)
+            + BYTES_PER_INTERVAL * n
+        )
 
     @property
     def expected_steps(self) -> float:
@@ -324,31 +428,63 @@ class RunConfig(_Section):
     def derived(self) -> dict:
         """Derived values a user checks a config with (SI units)."""
         return {
-            "n_free": self.n_free, "shear_speed": self.shear_speed,
+            "n_free": self.n_free,
+            "shear_speed": self.shear_speed,
             "shear_speed_d_per_s": self.shear_speed / self.particles.diameter,
-            "k_unload": self.particles.k2, "top_mass": self.top_mass,
+            "k_unload": self.particles.k2,
+            "top_mass": self.top_mass,
             "contact_time": self.contact_time,
             "contact_time_wall": self.contact_time_for(self.particles.mass),
-            "dt_over_tc": self.dt_over_tc, "stability_limit": self.stability_limit,
-            "expected_steps": self.expected_steps, "intervals": self.n_intervals,
-            "search": self.search, "partitions": self.partitions,
+            "dt_over_tc": self.dt_over_tc,
+            "stability_limit": self.stability_limit,
+            "expected_steps": self.expected_steps,
+            "intervals": self.n_intervals,
+            "search": self.search,
+            "partitions": self.partitions,
         }
 
-    def content_hash(self) -> str:
-        """SHA-256 of the canonical JSON form: equal configs, equal hashes."""
-        return hashlib.sha256(canonical_json(self).encode()).hexdigest()
+    # a config is frozen, so its canonical form and hashes are computed once
+    @cached_property
+    def canonical(self) -> str:
+        """Sorted, explicit JSON of the config (defaults written out, see ADDED_OPTIONAL)."""
+        return json.dumps(_hashed_form(self), sort_keys=True, separators=(",", ":"))
 
-    def trajectory_hash(self) -> str:
-        """Hash of everything but run.duration: configs that share it share their trajectory
-        up to the shorter duration, which is what lets a finished run be extended."""
+    @cached_property
+    def _content_hash(self) -> str:
+        return hashlib.sha256(self.canonical.encode()).hexdigest()
+
+    @cached_property
+    def _trajectory_hash(self) -> str:
         data = _hashed_form(self)
         del data["run"]["duration"]
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
-    def with_duration(self, duration: float) -> "RunConfig":
+    def content_hash(self) -> str:
+        """SHA-256 of the canonical JSON form: equal configs, equal hashes."""
+        return self._content_hash
+
+    def trajectory_hash(self) -> str:
+        """Hash of everything but run.duration: configs that share it share their trajectory
+        up to the shorter duration, which is what lets a finished run be extended."""
+        return self._trajectory_hash
+
+    def with_duration(self, duration: float) -> RunConfig:
         """The same run, longer or shorter (validated)."""
         data = self.model_dump(mode="json")
         data["run"]["duration"] = duration
+        return RunConfig.model_validate(data)
+
+    def model_copy(
+        self, *, update: Mapping[str, Any] | None = None, deep: bool = False
+    ) -> RunConfig:
+        """A validated copy with top-level sections replaced (no stale cached hashes)."""
+        data = self.model_dump(mode="json")
+        data.update(
+            {
+                k: v.model_dump(mode="json") if isinstance(v, BaseModel) else v
+                for k, v in (update or {}).items()
+            }
+        )
         return RunConfig.model_validate(data)
 
 
@@ -368,7 +504,7 @@ def _hashed_form(config: RunConfig) -> dict:
 
 def canonical_json(config: RunConfig) -> str:
     """Sorted, explicit JSON of a config (defaults written out, see ADDED_OPTIONAL)."""
-    return json.dumps(_hashed_form(config), sort_keys=True, separators=(",", ":"))
+    return config.canonical
 
 
 def load_config(path: str | Path) -> RunConfig:

@@ -1,4 +1,4 @@
-"""Normal contact laws of the soft disks (SPEC section 2).
+"""Normal contact laws of the soft disks (docs/model.md, "Contact laws").
 
 Walton, O. R. & Braun, R. L. (1986), "Viscosity, granular-temperature, and stress calculations
 for shearing assemblies of inelastic, frictionless disks", J. Rheol. 30, 949: a hysteretic
@@ -11,20 +11,22 @@ pair approaches, and re-loading below the old maximum follows K2 * delta.
 The laws are scalar functions of one pair's history (dmax, d0, s1, s2, f): they take it and
 return its next value, so the per-pair loop passes no arrays (see jit.py).
 """
+
 import math
 
+from .codes import LAW_WALTON_BRAUN
 from .jit import inlined
-from .layout import H_D0, H_DMAX, H_F, H_S1, H_S2, LAW_WALTON_BRAUN
 
 
 @inlined
-def reset_history(hist, p):
-    """Mark pair `p` as apart: no overlap remembered, previous separations unknown (> d)."""
-    hist[p, H_DMAX] = 0.0
-    hist[p, H_D0] = 0.0
-    hist[p, H_S1] = math.inf
-    hist[p, H_S2] = math.inf
-    hist[p, H_F] = 0.0
+def reset_history(h):
+    """Mark the history record `h` apart: no overlap remembered, previous separations
+    unknown (> d)."""
+    h.dmax = 0.0
+    h.d0 = 0.0
+    h.s1 = math.inf
+    h.s2 = math.inf
+    h.f = 0.0
 
 
 @inlined
@@ -77,8 +79,8 @@ def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic):
     """Force of a pair at centre distance s [m], given its history; advances the history.
 
     `plastic` = 1 - K1/K2. Returns (force [N] >= 0, counted as an active contact,
-    dissipated [J], new dmax, new d0, new s1, new s2, new f). Called once per force evaluation for every
-    pair within d or within d at the previous evaluation, and only then.
+    dissipated [J], new dmax, new d0, new s1, new s2, new f). Called once per force evaluation
+    for every pair within d or within d at the previous evaluation, and only then.
     """
     if s >= d:
         lost = 0.0

@@ -1,18 +1,17 @@
-"""Turning a kernel status into a specific, loud error (SPEC section 6)."""
+"""Turning a kernel status into a specific, loud error (docs/model.md, "Failure modes")."""
+
 from __future__ import annotations
 
+from .codes import (
+    CAUSES,
+    FAIL_FLEW_OFF,
+    FAIL_JUMP_OVERLAP,
+    FAIL_LEFT_CELL,
+    FAIL_LIST_OVERFLOW,
+    FAIL_NONFINITE,
+    FAIL_OVERLAP,
+)
 from .config import RunConfig
-from .layout import (FAIL_FLEW_OFF, FAIL_JUMP_OVERLAP, FAIL_LEFT_CELL, FAIL_LIST_OVERFLOW,
-                     FAIL_NONFINITE, FAIL_OVERLAP, I_INDEX, I_TIME, I_VALUE)
-
-CAUSES = {
-    FAIL_OVERLAP: "overlap",
-    FAIL_NONFINITE: "nonfinite",
-    FAIL_LEFT_CELL: "left_cell",
-    FAIL_FLEW_OFF: "flew_off",
-    FAIL_JUMP_OVERLAP: "jump_overlap",
-    FAIL_LIST_OVERFLOW: "list_overflow",
-}
 
 
 class SolverFailure(RuntimeError):
@@ -28,47 +27,64 @@ class SolverFailure(RuntimeError):
 def _dt_hint(config: RunConfig) -> str:
     ratio = config.dt_over_tc
     if config.numerics.integrator == "snoflo1988" and ratio > 0.02:
-        return (f"dt/t_c = {ratio:.3g} is too large for the snoflo1988 integrator, which gains "
-                f"energy in every contact (first order in dt)")
+        return (
+            f"dt/t_c = {ratio:.3g} is too large for the snoflo1988 integrator, which gains "
+            f"energy in every contact (first order in dt)"
+        )
     if ratio > 0.1:
         return f"dt/t_c = {ratio:.3g} is too large ({1 / ratio:.2g} steps per contact)"
-    return (f"dt/t_c = {ratio:.3g} resolves contacts, so the load is too high for the "
-            f"stiffness (overburden {config.drive.overburden:g} Pa, K1 = {config.particles.k_load:g} N/m)")
+    return (
+        f"dt/t_c = {ratio:.3g} resolves contacts, so the load is too high for the "
+        f"stiffness (overburden {config.drive.overburden:g} Pa, "
+        f"K1 = {config.particles.k_load:g} N/m)"
+    )
 
 
 def energy_failure(row: dict, config: RunConfig) -> SolverFailure:
     """The failure of an interval whose energy balance shows energy created."""
     created = -row["energy_residual"]
-    msg = (f"energy created: the interval {row['t_start']:.6g}-{row['t_end']:.6g} s gained "
-           f"{created:.3g} of its energy input beyond it (limit "
-           f"{config.numerics.max_energy_created:g}): {_dt_hint(config)}")
+    msg = (
+        f"energy created: the interval {row['t_start']:.6g}-{row['t_end']:.6g} s gained "
+        f"{created:.3g} of its energy input beyond it (limit "
+        f"{config.numerics.max_energy_created:g}): {_dt_hint(config)}"
+    )
     return SolverFailure("energy_created", msg, row["t_end"], created)
 
 
 def describe(code: int, info, config: RunConfig) -> SolverFailure:
-    """The failure for kernel status `code` with its `info` vector."""
+    """The failure for kernel status `code` with its records.INFO record `info`."""
     d = config.particles.diameter
-    value, index, t = float(info[I_VALUE]), int(info[I_INDEX]), float(info[I_TIME])
+    value, index, t = float(info["value"]), int(info["index"]), float(info["time"])
     at = f"at t = {t:.6g} s"
     if code == FAIL_OVERLAP:
-        msg = (f"overlap {value / d:.4g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
-               f"{_dt_hint(config)}")
+        msg = (
+            f"overlap {value / d:.4g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
+            f"{_dt_hint(config)}"
+        )
     elif code == FAIL_NONFINITE:
         who = "the top block" if index < 0 else f"disk {index}"
-        msg = (f"non-finite position or speed of {who} {at} (dt/t_c = {config.dt_over_tc:.3g}): "
-               f"the state fed to the solver was not finite, or it blew up")
+        msg = (
+            f"non-finite position or speed of {who} {at} (dt/t_c = {config.dt_over_tc:.3g}): "
+            f"the state fed to the solver was not finite, or it blew up"
+        )
     elif code == FAIL_LEFT_CELL:
         where = "below the floor" if value < 0 else "above the top row"
-        msg = (f"disk {index} left the cell {where} (y = {value / d:.3g} d) {at}: disks passed "
-               f"through each other, {_dt_hint(config)}")
+        msg = (
+            f"disk {index} left the cell {where} (y = {value / d:.3g} d) {at}: disks passed "
+            f"through each other, {_dt_hint(config)}"
+        )
     elif code == FAIL_FLEW_OFF:
-        msg = (f"top block flew off: y_top = {value / d:.3g} d above the ceiling "
-               f"{config.numerics.max_flow_depth or 4 * (config.scene.rows + 1):g} d {at}; the "
-               f"overburden {config.drive.overburden:g} Pa cannot hold the flow at "
-               f"{config.shear_speed:g} m/s (raise numerics.max_flow_depth if this is intended)")
+        msg = (
+            f"top block flew off: y_top = {value / d:.3g} d above the ceiling "
+            f"{config.ceiling_d:g} d {at}; the "
+            f"overburden {config.drive.overburden:g} Pa cannot hold the flow at "
+            f"{config.shear_speed:g} m/s (raise numerics.max_flow_depth if this is intended)"
+        )
     elif code == FAIL_JUMP_OVERLAP:
-        msg = (f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "
-               f"approach, {at}")
+        msg = (
+            f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "
+            f"approach, {at}"
+        )
     elif code == FAIL_LIST_OVERFLOW:
         msg = f"neighbour list overflow: capacity {int(value)} pairs {at}"
     else:

@@ -4,13 +4,17 @@ The list is sorted by (i, partner) and forces are added in list order, so every 
 its contributions in ascending partner order whichever search built the list: an all-pairs
 list and a cell-built list give bit-identical forces.
 
-Large scenes split the free disks into `partitions` index ranges (params[P_PARTS], fixed by the
-config, never by the thread count). Each range evaluates the entries of its own disks, adding
-into `frc` for disks of its range and into a list of spills for the disks above it; a disk's
-force is then its range's sum plus the spills of the lower ranges, in range and list order.
-The ranges can run on separate threads and the result is the same bit for bit on any number
-of threads.
+Large scenes split the free disks into `prm.parts` index ranges (fixed by the config, never by
+the thread count). Each range evaluates the entries of its own disks, adding into `frc` for
+disks of its range and into a list of spills for the disks above it; a disk's force is then
+its range's sum plus the spills of the lower ranges, in range and list order. The ranges can
+run on separate threads and the result is the same bit for bit on any number of threads.
+
+An evaluation reports into a records.EVAL record (`ws.ev`, or `ws.parts[c]` for part c).
+The threaded kernel takes the workspace's arrays one by one: inside a `prange` loop, Numba
+drops writes made through an array held in a tuple.
 """
+
 import math
 
 from numba import prange
@@ -18,20 +22,6 @@ from numba import prange
 from .contact import pair_force
 from .geometry import min_image, wall_position
 from .jit import inlined, kernel, threaded_kernel
-from .layout import (H_D0, H_DMAX, H_F, H_S1, H_S2, P_D, P_K1, P_K2, P_L, P_LAW, P_PARTS, P_W,
-                     P_X_FLOOR, T_X, T_Y)
-
-# slots of the `out` vector filled by `evaluate_forces`
-E_FX = 0          # x force of the free disks on the top block [N]
-E_FY = 1          # y force on the top block [N]
-E_ACTIVE = 2      # active contacts
-E_MULTI = 3       # 1 if some disk has two or more active contacts
-E_OVERLAPS = 4    # pairs in overlap (force or not)
-E_DISSIPATED = 5  # energy dissipated in this evaluation [J]
-E_MAX_OVERLAP = 6  # largest overlap [m]
-E_MAX_PAIR = 7    # list index of the pair with the largest overlap
-E_MULTI_OVERLAP = 8  # 1 if some disk overlaps two or more others (force or not)
-N_EVAL = 9
 
 
 @inlined
@@ -57,228 +47,285 @@ def _first_entry(pair_i, n_pairs, disk):
 
 
 @inlined
-def _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, params, frc, touch,
-                   spill_j, spill_f, spill_flags, spill_span, report):
-    """Entries of the disks of part c: forces, contact counts, spills, and its `report`
-    (N_EVAL,); with one part that is the whole evaluation, in list order."""
-    n_free = pos.shape[0]
-    n_wall = int(params[P_W])
-    d = params[P_D]
-    period = params[P_L]
-    k1 = params[P_K1]
-    k2 = params[P_K2]
-    plastic = 1.0 - k1 / k2
-    law = int(params[P_LAW])
-    top_shift = top[T_X]
-    floor_shift = params[P_X_FLOOR]
-    y_top = top[T_Y]
-    own_lo, own_hi = part_bounds(n_free, n_parts, c)
-    for k in range(own_lo, own_hi):
+def _clear_part(c, lo, hi, n_free, frc, counts):
+    """Zero the forces of disks lo..hi-1 and part c's contact counts of them and the walls."""
+    for k in range(lo, hi):
         frc[k, 0] = 0.0
         frc[k, 1] = 0.0
-        touch[c, 0, k] = 0
-        touch[c, 1, k] = 0
-    for k in range(n_free, touch.shape[2]):
-        touch[c, 0, k] = 0
-        touch[c, 1, k] = 0
+        counts[c, k].active = 0
+        counts[c, k].overlap = 0
+    for k in range(n_free, counts.shape[1]):
+        counts[c, k].active = 0
+        counts[c, k].overlap = 0
+
+
+@inlined
+def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free):
+    """Force of listed pair p on its partner, along the line of centres, and its history.
+
+    Returns (touching: False when apart now and at the last evaluation, so that nothing
+    changed; fx, fy [N]; separation s [m]; active; energy lost [J]).
+    """
+    i = pair_i[p]
+    j = pair_j[p]
+    if j < n_free:
+        xj = pos[j, 0]
+        yj = pos[j, 1]
+    else:
+        xj, yj = wall_position(j - n_free, prm.n_wall, prm.d, prm.period, prm.x_floor, top.x, top.y)
+    dy = yj - pos[i, 1]
+    dx = min_image(xj - pos[i, 0], prm.period)
+    r2 = dx * dx + dy * dy
+    h = hist[p]
+    if h.s1 >= prm.d and r2 >= prm.d * prm.d:
+        return False, 0.0, 0.0, 0.0, False, 0.0
+    s = math.sqrt(r2)
+    force, active, lost, h.dmax, h.d0, h.s1, h.s2, h.f = pair_force(
+        s, h.dmax, h.d0, h.s1, h.s2, h.f, prm.law, prm.d, prm.k1, prm.k2, prm.plastic
+    )
+    scale = force / s  # zero force adds exact zeros
+    return True, scale * dx, scale * dy, s, active, lost
+
+
+@inlined
+def _count(count, counted, overlapping):
+    """Add one entry's contact to a body's records.COUNTS; returns its (multi,
+    multi_overlap) flags."""
+    count.active += counted
+    count.overlap += overlapping
+    return count.active >= 2, count.overlap >= 2
+
+
+@inlined
+def _spill(spill, j, fx, fy, counted, overlapping):
+    """Note an entry's force on disk j of a higher part (that part adds it after its own)."""
+    spill.j = j
+    spill.fx = fx
+    spill.fy = fy
+    spill.active = counted
+    spill.overlap = overlapping
+
+
+@inlined
+def _evaluate_part(
+    c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report
+):
+    """Entries of the disks of part c: forces, contact counts, spills, and its `report`;
+    with one part that is the whole evaluation, in list order."""
+    n_free = pos.shape[0]
+    own_lo, own_hi = part_bounds(n_free, n_parts, c)
+    _clear_part(c, own_lo, own_hi, n_free, frc, counts)
     first = 0 if c == 0 else _first_entry(pair_i, n_pairs, own_lo)
     last = n_pairs if c == n_parts - 1 else _first_entry(pair_i, n_pairs, own_hi)
-    fx_top = 0.0
-    fy_top = 0.0
-    n_active = 0
-    n_overlap = 0
-    n_spill = 0
-    multi = 0
-    multi_overlap = 0
-    dissipated = 0.0
-    max_overlap = 0.0
+    fx_top = fy_top = lost_in = max_ov = 0.0
+    n_active = n_over = n_spill = multi = multi_ov = 0
     max_pair = -1
-    d2 = d * d
     for p in range(first, last):
+        touching, fx, fy, s, active, lost = _pair_contact(
+            p, pos, top, pair_i, pair_j, hist, prm, n_free
+        )
+        if not touching:
+            continue
         i = pair_i[p]
         j = pair_j[p]
-        if j < n_free:
-            xj = pos[j, 0]
-            yj = pos[j, 1]
-        else:
-            xj, yj = wall_position(j - n_free, n_wall, d, period, floor_shift, top_shift, y_top)
-        dy = yj - pos[i, 1]
-        dx = min_image(xj - pos[i, 0], period)
-        r2 = dx * dx + dy * dy
-        s1 = hist[p, H_S1]
-        if s1 >= d and r2 >= d2:
-            continue  # apart now and at the last evaluation: the history cannot change
-        s = math.sqrt(r2)
-        force, active, lost, dmax, d0, s1, s2, f = pair_force(
-            s, hist[p, H_DMAX], hist[p, H_D0], s1, hist[p, H_S2], hist[p, H_F], law, d, k1, k2,
-            plastic)
-        hist[p, H_DMAX] = dmax
-        hist[p, H_D0] = d0
-        hist[p, H_S1] = s1
-        hist[p, H_S2] = s2
-        hist[p, H_F] = f
-        dissipated += lost
-        if d - s > max_overlap:
-            max_overlap = d - s
+        lost_in += lost
+        if prm.d - s > max_ov:
+            max_ov = prm.d - s
             max_pair = p
         # counts and force sums without data-dependent branches where possible: on large
         # scenes a mispredicted branch per entry costs more than the arithmetic
-        overlapping = 1 if s < d else 0
+        overlapping = 1 if s < prm.d else 0
         counted = 1 if active else 0
-        n_overlap += overlapping
+        n_over += overlapping
         n_active += counted
-        scale = force / s  # zero force adds exact zeros
-        fx = scale * dx
-        fy = scale * dy
         frc[i, 0] -= fx
         frc[i, 1] -= fy
-        touch[c, 0, i] += counted
-        touch[c, 1, i] += overlapping
-        if touch[c, 0, i] >= 2:
-            multi = 1
-        if touch[c, 1, i] >= 2:
-            multi_overlap = 1
+        m_a, m_o = _count(counts[c, i], counted, overlapping)
         if j < own_hi or j >= n_free:
             if j < n_free:
                 frc[j, 0] += fx
                 frc[j, 1] += fy
-            elif j >= n_free + n_wall:
+            elif j >= n_free + prm.n_wall:
                 fx_top += fx
                 fy_top += fy
-            touch[c, 0, j] += counted
-            touch[c, 1, j] += overlapping
-            if touch[c, 0, j] >= 2:
-                multi = 1
-            if touch[c, 1, j] >= 2:
-                multi_overlap = 1
-        else:  # a free disk of a higher part: its part adds this after its own sum
-            e = first + n_spill
-            spill_j[e] = j
-            spill_f[e, 0] = fx
-            spill_f[e, 1] = fy
-            spill_flags[e] = counted + 2 * overlapping
+            m_a2, m_o2 = _count(counts[c, j], counted, overlapping)
+            m_a |= m_a2
+            m_o |= m_o2
+        else:
+            _spill(spills[first + n_spill], j, fx, fy, counted, overlapping)
             n_spill += 1
-    spill_span[c, 0] = first
-    spill_span[c, 1] = n_spill
-    report[E_FX] = fx_top
-    report[E_FY] = fy_top
-    report[E_ACTIVE] = n_active
-    report[E_MULTI] = multi
-    report[E_OVERLAPS] = n_overlap
-    report[E_DISSIPATED] = dissipated
-    report[E_MAX_OVERLAP] = max_overlap
-    report[E_MAX_PAIR] = max_pair
-    report[E_MULTI_OVERLAP] = multi_overlap
+        if m_a:
+            multi = 1
+        if m_o:
+            multi_ov = 1
+    spans[c].first = first
+    spans[c].count = n_spill
+    _report(report, fx_top, fy_top, n_active, multi, n_over, lost_in, max_ov, max_pair, multi_ov)
 
 
 @inlined
-def _gather_part(c, n_parts, n_free, frc, touch, spill_j, spill_f, spill_flags, spill_span,
-                 parts):
+def _report(out, fx, fy, active, multi, overlaps, dissipated, max_overlap, max_pair, multi_overlap):
+    """Fill the records.EVAL record `out`."""
+    out.fx = fx
+    out.fy = fy
+    out.active = active
+    out.multi = multi
+    out.overlaps = overlaps
+    out.dissipated = dissipated
+    out.max_overlap = max_overlap
+    out.max_pair = max_pair
+    out.multi_overlap = multi_overlap
+
+
+@inlined
+def _gather_part(c, n_parts, n_free, frc, counts, spills, spans, report):
     """Add the lower parts' spills to the disks of part c, in part and list order."""
     lo, hi = part_bounds(n_free, n_parts, c)
-    multi = 0
-    multi_overlap = 0
+    multi = False
+    multi_overlap = False
     for q in range(c):
-        first = spill_span[q, 0]
-        for e in range(first, first + spill_span[q, 1]):
-            k = spill_j[e]
+        first = spans[q].first
+        for e in range(first, first + spans[q].count):
+            spill = spills[e]
+            k = spill.j
             if k < lo or k >= hi:
                 continue
-            frc[k, 0] += spill_f[e, 0]
-            frc[k, 1] += spill_f[e, 1]
-            touch[c, 0, k] += spill_flags[e] & 1
-            touch[c, 1, k] += spill_flags[e] >> 1
-            multi |= touch[c, 0, k] >= 2
-            multi_overlap |= touch[c, 1, k] >= 2
+            frc[k, 0] += spill.fx
+            frc[k, 1] += spill.fy
+            m_a, m_o = _count(counts[c, k], spill.active, spill.overlap)
+            multi = multi or m_a
+            multi_overlap = multi_overlap or m_o
     if multi:
-        parts[c, E_MULTI] = 1
+        report.multi = 1
     if multi_overlap:
-        parts[c, E_MULTI_OVERLAP] = 1
+        report.multi_overlap = 1
 
 
 @inlined
-def _flag_walls(n_free, touch, parts):
-    """Wall disks counted twice or more over all parts set part 0's flags."""
-    for k in range(n_free, touch.shape[2]):
+def _flag_walls(n_free, counts, report):
+    """Wall disks counted twice or more over all parts set the flags of `report`."""
+    for k in range(n_free, counts.shape[1]):
         active = 0
         overlapping = 0
-        for q in range(touch.shape[0]):
-            active += touch[q, 0, k]
-            overlapping += touch[q, 1, k]
+        for q in range(counts.shape[0]):
+            active += counts[q, k].active
+            overlapping += counts[q, k].overlap
         if active >= 2:
-            parts[0, E_MULTI] = 1
+            report.multi = 1
         if overlapping >= 2:
-            parts[0, E_MULTI_OVERLAP] = 1
+            report.multi_overlap = 1
+
+
+@inlined
+def _combine_parts(parts, out):
+    """The parts' reports summed in part order into `out`."""
+    first = parts[0]
+    fx_top, fy_top, dissipated = first.fx, first.fy, first.dissipated
+    max_overlap, max_pair = first.max_overlap, first.max_pair
+    n_active, n_overlap = first.active, first.overlaps
+    multi, multi_overlap = first.multi, first.multi_overlap
+    for c in range(1, parts.shape[0]):
+        part = parts[c]
+        fx_top += part.fx
+        fy_top += part.fy
+        dissipated += part.dissipated
+        if part.max_overlap > max_overlap:
+            max_overlap = part.max_overlap
+            max_pair = part.max_pair
+        n_active += part.active
+        n_overlap += part.overlaps
+        multi = max(multi, part.multi)
+        multi_overlap = max(multi_overlap, part.multi_overlap)
+    _report(
+        out,
+        fx_top,
+        fy_top,
+        n_active,
+        multi,
+        n_overlap,
+        dissipated,
+        max_overlap,
+        max_pair,
+        multi_overlap,
+    )
 
 
 @threaded_kernel
-def _evaluate_parts(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, out, touch, spill_j,
-                    spill_f, spill_flags, spill_span, parts):
-    """The evaluation part by part on threads, combined in part order into `out`."""
+def _evaluate_parts(
+    pos, top_record, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, parts
+):
+    """The evaluation part by part on threads; each part reports into `parts`."""
     n_parts = parts.shape[0]
     n_free = pos.shape[0]
     for c in prange(n_parts):
-        _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, params, frc,
-                       touch, spill_j, spill_f, spill_flags, spill_span, parts[c])
+        _evaluate_part(
+            c,
+            n_parts,
+            pos,
+            top_record[0],
+            pair_i,
+            pair_j,
+            n_pairs,
+            hist,
+            prm,
+            frc,
+            counts,
+            spills,
+            spans,
+            parts[c],
+        )
     # part 0 receives nothing from other parts: its own counts are complete
     for c in prange(1, n_parts):
-        _gather_part(c, n_parts, n_free, frc, touch, spill_j, spill_f, spill_flags,
-                     spill_span, parts)
-    _flag_walls(n_free, touch, parts)
-    fx_top = parts[0, E_FX]
-    fy_top = parts[0, E_FY]
-    dissipated = parts[0, E_DISSIPATED]
-    max_overlap = parts[0, E_MAX_OVERLAP]
-    max_pair = parts[0, E_MAX_PAIR]
-    n_active = parts[0, E_ACTIVE]
-    n_overlap = parts[0, E_OVERLAPS]
-    multi = parts[0, E_MULTI]
-    multi_overlap = parts[0, E_MULTI_OVERLAP]
-    for c in range(1, n_parts):
-        fx_top += parts[c, E_FX]
-        fy_top += parts[c, E_FY]
-        dissipated += parts[c, E_DISSIPATED]
-        if parts[c, E_MAX_OVERLAP] > max_overlap:
-            max_overlap = parts[c, E_MAX_OVERLAP]
-            max_pair = parts[c, E_MAX_PAIR]
-        n_active += parts[c, E_ACTIVE]
-        n_overlap += parts[c, E_OVERLAPS]
-        multi = max(multi, parts[c, E_MULTI])
-        multi_overlap = max(multi_overlap, parts[c, E_MULTI_OVERLAP])
-    out[E_FX] = fx_top
-    out[E_FY] = fy_top
-    out[E_ACTIVE] = n_active
-    out[E_MULTI] = multi
-    out[E_OVERLAPS] = n_overlap
-    out[E_DISSIPATED] = dissipated
-    out[E_MAX_OVERLAP] = max_overlap
-    out[E_MAX_PAIR] = max_pair
-    out[E_MULTI_OVERLAP] = multi_overlap
+        _gather_part(c, n_parts, n_free, frc, counts, spills, spans, parts[c])
+    _flag_walls(n_free, counts, parts[0])
 
 
 @inlined
-def evaluate_forces(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, out, ws):
-    """Fill `frc` (N, 2) [N] with the contact forces on the free disks and `out` (N_EVAL,).
-
-    `ws` is the run's Workspace: per part and body (wall disks included) it counts the
-    active contacts and the overlapping pairs, force or not (`ws.touch`), and holds the
-    parts' spills and reports.
-    """
-    if int(params[P_PARTS]) == 1:
-        _evaluate_part(0, 1, pos, top, pair_i, pair_j, n_pairs, hist, params, frc, ws.touch,
-                       ws.spill_j, ws.spill_f, ws.spill_flags, ws.spill_span, out)
+def evaluate_forces(st, prm, ws):
+    """Fill `ws.frc` (N, 2) [N] with the contact forces on the free disks, `ws.ev` with the
+    evaluation's report, and advance every touched pair's history in `st.pair_hist`."""
+    n_pairs = st.counters[0].n_pairs
+    if prm.parts == 1:
+        _evaluate_part(
+            0,
+            1,
+            st.pos,
+            st.top[0],
+            st.pair_i,
+            st.pair_j,
+            n_pairs,
+            st.pair_hist,
+            prm,
+            ws.frc,
+            ws.counts,
+            ws.spills,
+            ws.spans,
+            ws.ev[0],
+        )
     else:
-        _evaluate_parts(pos, top, pair_i, pair_j, n_pairs, hist, params, frc, out, ws.touch,
-                        ws.spill_j, ws.spill_f, ws.spill_flags, ws.spill_span, ws.parts)
+        _evaluate_parts(
+            st.pos,
+            st.top,
+            st.pair_i,
+            st.pair_j,
+            n_pairs,
+            st.pair_hist,
+            prm,
+            ws.frc,
+            ws.counts,
+            ws.spills,
+            ws.spans,
+            ws.parts,
+        )
+        _combine_parts(ws.parts, ws.ev[0])
 
 
 @kernel
-def stored_elastic_energy(hist, n_pairs, params):
+def stored_elastic_energy(hist, n_pairs, k2):
     """Energy the contacts would return if unloaded now, sum of F^2 / (2 K2) [J]."""
-    k2 = params[P_K2]
     total = 0.0
     for p in range(n_pairs):
-        f = hist[p, 4]
+        f = hist[p].f
         if f > 0.0:
             total += f * f / (2.0 * k2)
     return total

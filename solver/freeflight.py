@@ -7,11 +7,11 @@ falling top block against a free disk) gets a guaranteed lower bound by conserva
 advancement: in a time tau the gap closes by at most |v| tau + |b| tau^2 / 2. The jump is the
 smallest of these times, so it ends at first touch or before it, never inside an overlap.
 """
+
 import math
 
 from .geometry import min_image, partner_position
 from .jit import inlined, kernel
-from .layout import P_D, P_DT, P_G, P_G_DISKS, P_L, P_U, P_W, P_X_FLOOR, T_VY, T_X, T_Y
 
 _ADVANCE_ITERATIONS = 64
 
@@ -57,39 +57,38 @@ def safe_contact_time(rx, ry, wx, wy, by, d, t_limit, dt):
 
 
 @inlined
-def _body_motion(j, vel, n_free, n_wall, params, top):
+def _body_motion(j, vel, n_free, prm, top):
     """Velocity (vx, vy) [m/s] and vertical acceleration [m/s^2] of disk j in free flight."""
     if j < n_free:
-        return vel[j, 0], vel[j, 1], -params[P_G_DISKS]
-    if j < n_free + n_wall:
+        return vel[j, 0], vel[j, 1], -prm.g_disks
+    if j < n_free + prm.n_wall:
         return 0.0, 0.0, 0.0
-    return params[P_U], top[T_VY], -params[P_G]
+    return prm.u, top.vy, -prm.g
 
 
 @kernel
-def time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params, t_limit, periodic_images):
-    """Largest safe free-flight time <= t_limit [s] over the listed pairs.
+def time_to_contact(st, prm, t_limit, periodic_images):
+    """Largest safe free-flight time <= t_limit [s] over the listed pairs of state `st`.
 
     `periodic_images` also tries the neighbouring periodic images (needed for a static
     all-pairs list in a narrow cell; a Verlet list bounds the jump by its skin instead).
     Also returns the largest relative speed seen, the scale of the overlap the first
     ordinary step after the jump may produce.
     """
+    pos, vel, pair_i, pair_j = st.pos, st.vel, st.pair_i, st.pair_j
+    top = st.top[0]
     n_free = pos.shape[0]
-    n_wall = int(params[P_W])
-    d = params[P_D]
-    period = params[P_L]
-    dt = params[P_DT]
+    d = prm.d
+    period = prm.period
     best = t_limit
     v_rel_max = 0.0
     n_img = 1 if periodic_images else 0
-    for p in range(n_pairs):
+    for p in range(st.counters[0].n_pairs):
         i = pair_i[p]
         j = pair_j[p]
-        xj, yj = partner_position(j, pos, n_free, n_wall, d, period, params[P_X_FLOOR],
-                                  top[T_X], top[T_Y])
-        vxi, vyi, ayi = _body_motion(i, vel, n_free, n_wall, params, top)
-        vxj, vyj, ayj = _body_motion(j, vel, n_free, n_wall, params, top)
+        xj, yj = partner_position(j, pos, n_free, prm.n_wall, d, period, prm.x_floor, top.x, top.y)
+        vxi, vyi, ayi = _body_motion(i, vel, n_free, prm, top)
+        vxj, vyj, ayj = _body_motion(j, vel, n_free, prm, top)
         wx = vxj - vxi
         wy = vyj - vyi
         by = ayj - ayi
@@ -103,20 +102,20 @@ def time_to_contact(pos, vel, top, pair_i, pair_j, n_pairs, params, t_limit, per
             if by == 0.0:
                 t = linear_contact_time(rx, ry, wx, wy, d)
             else:
-                t = safe_contact_time(rx, ry, wx, wy, by, d, best, dt)
+                t = safe_contact_time(rx, ry, wx, wy, by, d, best, prm.dt)
             if t < best:
                 best = t
     return best, v_rel_max
 
 
 @kernel
-def image_safe_limit(vel, top, params):
+def image_safe_limit(vel, prm):
     """Longest jump [s] in which no pair can reach a periodic image two periods away."""
-    vmax = abs(params[P_U])
+    vmax = abs(prm.u)
     for i in range(vel.shape[0]):
         v = abs(vel[i, 0])
         if v > vmax:
             vmax = v
     if vmax == 0.0:
         return math.inf
-    return (1.5 * params[P_L] - params[P_D]) / (2.0 * vmax)
+    return (1.5 * prm.period - prm.d) / (2.0 * vmax)

@@ -5,6 +5,7 @@ the W top wall disks ids N+W..N+2W-1 (x = (w + 1/2) d + top shift, y = y_top). T
 row may carry an offset too (zero in the thesis scene; a shifted copy of a scene tests
 translation invariance).
 """
+
 from .jit import inlined
 
 

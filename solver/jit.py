@@ -5,13 +5,16 @@ floating-point sums, which would break bit-identical reruns and resumes. Small h
 the per-step path are inlined at Numba-IR level: a real call would pay reference counting
 on every array argument, which costs more than the arithmetic of a nine-disk scene.
 """
+
+from typing import Any
+
 import numba
 from numba import njit
 
 # `_nrt=False` compiles without the reference-counting runtime: the kernels only index
-# arrays they are given (temporaries come from solver.workspace), and skipping the atomic
+# arrays they are given (temporaries come from snoflo.solver.workspace), and skipping the atomic
 # reference counts on every array argument halves the cost of a step of a small scene.
-JIT_OPTIONS = {"cache": True, "fastmath": False, "nogil": True, "_nrt": False}
+JIT_OPTIONS: dict[str, Any] = {"cache": True, "fastmath": False, "nogil": True, "_nrt": False}
 
 
 def kernel(fn):
@@ -27,8 +30,16 @@ def inlined(fn):
 #: only the explicit `prange` loops run on threads. Loop fusion stays off: it merged a
 #: part loop with the next one, so that a part read disks another was still writing (a race
 #: that changed results).
-PARALLEL_OPTIONS = {"prange": True, "fusion": False, "comprehension": False, "reduction": False,
-                    "inplace_binop": False, "setitem": False, "numpy": False, "stencil": False}
+PARALLEL_OPTIONS: dict[str, Any] = {
+    "prange": True,
+    "fusion": False,
+    "comprehension": False,
+    "reduction": False,
+    "inplace_binop": False,
+    "setitem": False,
+    "numpy": False,
+    "stencil": False,
+}
 
 
 # A serial kernel loaded from the cache that calls a threaded one does not start Numba's
@@ -42,4 +53,5 @@ def threaded_kernel(fn):
     Only large scenes call these; keeping them out of line keeps the inlined loop of a small
     scene as lean as a serial build.
     """
-    return njit(parallel=dict(PARALLEL_OPTIONS), **JIT_OPTIONS)(fn)
+    options: dict[str, Any] = {"parallel": dict(PARALLEL_OPTIONS), **JIT_OPTIONS}
+    return njit(**options)(fn)

@@ -4,50 +4,28 @@ Both are sorted by (i, partner) with i a free disk and partner > i (free) or a w
 carry the per-pair contact history row by row. A Verlet list holds every pair within d + skin
 when it is built and stays valid while no disk (nor the top row) has moved more than skin / 2.
 """
-import math
 
-import numpy as np
+import math
 
 from .contact import reset_history
 from .geometry import min_image, partner_position
 from .jit import inlined, kernel
-from .layout import N_HIST, P_D, P_L, P_SKIN, P_W, P_X_FLOOR, T_DRIFT, T_X, T_Y, T_Y_REF
-
-
-#: integer type of the pair list's disk ids (half the bytes of int64 per entry streamed)
-PAIR_DTYPE = np.int32
-
-
-def all_pairs(n_free, n_wall):
-    """Every free-free pair (i < j) and every free-wall pair, sorted: (pair_i, pair_j)."""
-    ii, jj = [], []
-    for i in range(n_free):
-        partners = list(range(i + 1, n_free)) + list(range(n_free, n_free + 2 * n_wall))
-        ii.extend([i] * len(partners))
-        jj.extend(partners)
-    return np.asarray(ii, dtype=PAIR_DTYPE), np.asarray(jj, dtype=PAIR_DTYPE)
-
-
-def empty_history(n_pairs):
-    """History rows of pairs that have never touched."""
-    hist = np.zeros((n_pairs, N_HIST))
-    hist[:, 2:4] = np.inf
-    return hist
 
 
 @inlined
-def top_far(top, params):
-    """True when the top row moved more than skin / 2 since the list was built (or never was)."""
-    ex = top[T_DRIFT]
-    ey = top[T_Y] - top[T_Y_REF]
-    return not ex * ex + ey * ey <= (0.5 * params[P_SKIN]) ** 2  # also for a NaN reference
+def top_far(top, prm):
+    """True when the top row (the records.TOP `top`) moved more than skin / 2 since the list
+    was built (or never was)."""
+    ex = top.drift
+    ey = top.y - top.y_ref
+    return not ex * ex + ey * ey <= (0.5 * prm.skin) ** 2  # also for a NaN reference
 
 
 @inlined
-def disks_far(lo, hi, pos, ref_pos, params):
+def disks_far(lo, hi, pos, ref_pos, prm):
     """True when one of disks lo..hi-1 moved more than skin / 2 since the list was built."""
-    period = params[P_L]
-    limit2 = (0.5 * params[P_SKIN]) ** 2
+    period = prm.period
+    limit2 = (0.5 * prm.skin) ** 2
     for i in range(lo, hi):
         dx = min_image(pos[i, 0] - ref_pos[i, 0], period)
         dy = pos[i, 1] - ref_pos[i, 1]
@@ -57,9 +35,9 @@ def disks_far(lo, hi, pos, ref_pos, params):
 
 
 @inlined
-def list_is_stale(pos, ref_pos, top, params):
+def list_is_stale(st, prm):
     """True when some disk or the top row moved more than skin / 2 since the list was built."""
-    return top_far(top, params) or disks_far(0, pos.shape[0], pos, ref_pos, params)
+    return top_far(st.top[0], prm) or disks_far(0, st.pos.shape[0], st.pos, st.ref_pos, prm)
 
 
 @kernel
@@ -73,14 +51,52 @@ def _insertion_sort(buf, n):
         buf[b + 1] = v
 
 
-@kernel
-def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, buf):
-    """Partners of disk i within d + skin, ascending, into `buf`; returns their count."""
+@inlined
+def _wall_candidates(i, pos, top, prm, buf, n):
+    """Add the wall disks within d + skin of disk i to the n partners in `buf`; returns the
+    new count, -1 if `buf` is full."""
     n_free = pos.shape[0]
-    n_wall = int(params[P_W])
-    d = params[P_D]
-    period = params[P_L]
-    reach = d + params[P_SKIN]
+    n_wall = prm.n_wall
+    d = prm.d
+    period = prm.period
+    reach = d + prm.skin
+    reach2 = reach * reach
+    xi = pos[i, 0]
+    yi = pos[i, 1]
+    for row in range(2):
+        y_row = 0.0 if row == 0 else top.y
+        if abs(y_row - yi) >= reach:
+            continue
+        shift = prm.x_floor if row == 0 else top.x
+        w0 = int(math.floor((xi - shift) / d - 0.5))
+        for k in range(-1, 3):
+            w = (w0 + k) % n_wall
+            j = n_free + row * n_wall + w
+            xj, yj = partner_position(j, pos, n_free, n_wall, d, period, prm.x_floor, top.x, top.y)
+            dx = min_image(xj - xi, period)
+            dy = yj - yi
+            if dx * dx + dy * dy < reach2:
+                dup = False
+                for a in range(n):
+                    if buf[a] == j:
+                        dup = True
+                if not dup:
+                    if n >= buf.shape[0]:
+                        return -1
+                    buf[n] = j
+                    n += 1
+    return n
+
+
+@kernel
+def _candidates(i, pos, top, prm, cell_of, cell_start, cell_disks, nx, ny, buf):
+    """Partners of disk i within d + skin, ascending, into `buf`; returns their count.
+
+    `top` is the (1,) records.TOP array.
+    """
+    d = prm.d
+    period = prm.period
+    reach = d + prm.skin
     reach2 = reach * reach
     xi = pos[i, 0]
     yi = pos[i, 1]
@@ -107,68 +123,52 @@ def _candidates(i, pos, top, params, cell_of, cell_start, cell_disks, nx, ny, bu
                         return -1
                     buf[n] = j
                     n += 1
-    for row in range(2):
-        y_row = 0.0 if row == 0 else top[T_Y]
-        if abs(y_row - yi) >= reach:
-            continue
-        shift = params[P_X_FLOOR] if row == 0 else top[T_X]
-        w0 = int(math.floor((xi - shift) / d - 0.5))
-        for k in range(-1, 3):
-            w = (w0 + k) % n_wall
-            j = n_free + row * n_wall + w
-            xj, yj = partner_position(j, pos, n_free, n_wall, d, period, params[P_X_FLOOR],
-                                      top[T_X], top[T_Y])
-            dx = min_image(xj - xi, period)
-            dy = yj - yi
-            if dx * dx + dy * dy < reach2:
-                dup = False
-                for a in range(n):
-                    if buf[a] == j:
-                        dup = True
-                if not dup:
-                    if n >= buf.shape[0]:
-                        return -1
-                    buf[n] = j
-                    n += 1
+    n = _wall_candidates(i, pos, top[0], prm, buf, n)
+    if n < 0:
+        return -1
     _insertion_sort(buf, n)
     return n
 
 
-@kernel
-def rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs, ws):
-    """Rebuild the Verlet list in place, carrying over the history of pairs still listed.
-
-    `ws` is the run's Workspace. Returns the new pair count, or -1 if the list's capacity is
-    too small (the state is then untouched).
-    """
+@inlined
+def _sort_into_cells(pos, top, prm, ws):
+    """Bin the disks into cells of side >= d + skin up to the top row; returns (nx, ny)."""
     n_free = pos.shape[0]
-    reach = params[P_D] + params[P_SKIN]
-    period = params[P_L]
-    nx = max(1, int(period / reach))
-    ny = min(max(1, int((max(top[T_Y], 0.0) + reach) / reach) + 1), ws.cell_fill.shape[0] // nx)
-    n_cells = nx * ny
-    cell_w = period / nx
+    reach = prm.d + prm.skin
+    nx = max(1, int(prm.period / reach))
+    ny = min(max(1, int((max(top.y, 0.0) + reach) / reach) + 1), ws.cell_fill.shape[0] // nx)
+    cell_w = prm.period / nx
     start = ws.cell_start
-    for c in range(n_cells + 1):
+    for c in range(nx * ny + 1):
         start[c] = 0
     for i in range(n_free):
         gx = min(int(pos[i, 0] / cell_w), nx - 1)
         gy = min(max(int(pos[i, 1] / reach), 0), ny - 1)
         ws.cell_of[i] = gy * nx + gx
         start[ws.cell_of[i] + 1] += 1
-    for c in range(n_cells):
+    for c in range(nx * ny):
         start[c + 1] += start[c]
         ws.cell_fill[c] = start[c]
     for i in range(n_free):
         c = ws.cell_of[i]
         ws.cell_disks[ws.cell_fill[c]] = i
         ws.cell_fill[c] += 1
+    return nx, ny
+
+
+@inlined
+def _build_list(st, prm, ws, nx, ny):
+    """The new list into ws.list_*, with the history of pairs already listed; returns its
+    length, -1 if it does not fit."""
+    pair_i, pair_j, hist = st.pair_i, st.pair_j, st.pair_hist
+    n_pairs = st.counters[0].n_pairs
     capacity = pair_i.shape[0]
     m = 0
     old = 0
-    for i in range(n_free):
-        n = _candidates(i, pos, top, params, ws.cell_of, start, ws.cell_disks, nx, ny,
-                        ws.candidates)
+    for i in range(st.pos.shape[0]):
+        n = _candidates(
+            i, st.pos, st.top, prm, ws.cell_of, ws.cell_start, ws.cell_disks, nx, ny, ws.candidates
+        )
         if n < 0 or m + n > capacity:
             return -1
         for a in range(n):
@@ -178,19 +178,36 @@ def rebuild_list(pos, ref_pos, top, params, pair_i, pair_j, hist, n_pairs, ws):
             while old < n_pairs and (pair_i[old] < i or (pair_i[old] == i and pair_j[old] < j)):
                 old += 1
             if old < n_pairs and pair_i[old] == i and pair_j[old] == j:
-                for c in range(N_HIST):
-                    ws.list_hist[m, c] = hist[old, c]
+                ws.list_hist[m] = hist[old]
             else:
-                reset_history(ws.list_hist, m)
+                reset_history(ws.list_hist[m])
             m += 1
+    return m
+
+
+@kernel
+def rebuild_list(st, prm, ws):
+    """Rebuild the Verlet list of state `st` in place, carrying over the history of pairs
+    still listed, and count the rebuild.
+
+    `ws` is the run's Workspace. Returns the new pair count, or -1 if the list's capacity is
+    too small (the state is then untouched).
+    """
+    top = st.top[0]
+    nx, ny = _sort_into_cells(st.pos, top, prm, ws)
+    m = _build_list(st, prm, ws, nx, ny)
+    if m < 0:
+        return -1
     for p in range(m):
-        pair_i[p] = ws.list_i[p]
-        pair_j[p] = ws.list_j[p]
-        for c in range(N_HIST):
-            hist[p, c] = ws.list_hist[p, c]
-    for i in range(n_free):
-        ref_pos[i, 0] = pos[i, 0]
-        ref_pos[i, 1] = pos[i, 1]
-    top[T_DRIFT] = 0.0
-    top[T_Y_REF] = top[T_Y]
+        st.pair_i[p] = ws.list_i[p]
+        st.pair_j[p] = ws.list_j[p]
+        st.pair_hist[p] = ws.list_hist[p]
+    for i in range(st.pos.shape[0]):
+        st.ref_pos[i, 0] = st.pos[i, 0]
+        st.ref_pos[i, 1] = st.pos[i, 1]
+    top.drift = 0.0
+    top.y_ref = top.y
+    counters = st.counters[0]
+    counters.n_pairs = m
+    counters.rebuilds += 1
     return m

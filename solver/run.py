@@ -1,25 +1,27 @@
 """Driving the compiled loop from boundary to boundary: the Python side of a run.
 
-`Simulation` owns the config, the parameter vector, the state record and the record of the
+`Simulation` owns the config, the parameter record, the state record and the record of the
 run so far (completed intervals, the open interval's start); it calls the kernel between
 the boundaries of `solver.schedule`, turns the kernel's sums into measurements and raises
 `SolverFailure` on an invalid run. State record and run record together are a checkpoint.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
+from . import records
+from .codes import FAIL_LIST_OVERFLOW, OK
 from .config import RunConfig
 from .failures import describe, energy_failure
 from .kernel import advance, prime
-from .layout import (C_T, FAIL_LIST_OVERFLOW, K_JUMPS, K_STEPS, N_INFO, OK,
-                     S_PROFILE_T)
 from .measure import elastic_energy, interval_measurements, interval_profiles, kinetic_energy
+from .params import Params, make_params
 from .schedule import Boundary, schedule
-from .state import SolverState, initial_state, make_params
+from .state import SolverState, initial_state
 from .workspace import make_workspace
 
 #: steps and jumps per kernel call: progress is reported between calls
@@ -31,9 +33,13 @@ ProgressFn = Callable[[float, int, int], None]
 def _grown(state: SolverState) -> SolverState:
     """The same state with twice the pair-list capacity."""
     extra = len(state.pair_i)
-    pad = lambda a: np.concatenate([a, np.zeros((extra,) + a.shape[1:], dtype=a.dtype)])
-    return state._replace(pair_i=pad(state.pair_i), pair_j=pad(state.pair_j),
-                          pair_hist=pad(state.pair_hist))
+
+    def pad(a: np.ndarray) -> np.ndarray:
+        return np.concatenate([a, np.zeros((extra,) + a.shape[1:], dtype=a.dtype)])
+
+    return state._replace(
+        pair_i=pad(state.pair_i), pair_j=pad(state.pair_j), pair_hist=pad(state.pair_hist)
+    )
 
 
 @dataclass
@@ -41,8 +47,8 @@ class RunRecord:
     """What a run has produced so far, beside its state arrays."""
 
     intervals: list = field(default_factory=list)  #: completed {'measurements', 'profiles'}
-    interval_start: float = 0.0                     #: start of the open interval [s]
-    start_energy: tuple = (0.0, 0.0)                #: (kinetic, elastic) at its start [J]
+    interval_start: float = 0.0  #: start of the open interval [s]
+    start_energy: tuple = (0.0, 0.0)  #: (kinetic, elastic) at its start [J]
 
 
 BoundaryFn = Callable[["Simulation", Boundary], None]
@@ -51,18 +57,23 @@ BoundaryFn = Callable[["Simulation", Boundary], None]
 class Simulation:
     """One run of a RunConfig, resumable from any state and record it produced."""
 
-    def __init__(self, config: RunConfig, state: SolverState | None = None,
-                 record: RunRecord | None = None, params: np.ndarray | None = None):
+    def __init__(
+        self,
+        config: RunConfig,
+        state: SolverState | None = None,
+        record: RunRecord | None = None,
+        params: Params | None = None,
+    ):
         """Start at t = 0, or continue from `state` and `record` (a checkpoint of this run).
 
-        `params` overrides the parameter vector derived from the config (tests use it to
+        `params` overrides the parameter record derived from the config (tests use it to
         move the floor row); a fresh start is primed (list built, Verlet forces at t = 0).
         """
         self.config = config
         self.params = make_params(config) if params is None else params
         self.schedule = schedule(config)
         fresh = state is None
-        self.state = initial_state(config) if fresh else state
+        self.state: SolverState = initial_state(config) if state is None else state
         self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
         if fresh:
             self.prime()
@@ -75,9 +86,7 @@ class Simulation:
     def prime(self) -> None:
         """Build the pair list and the start-of-run forces of a state at t = 0."""
         while True:
-            s = self.state
-            code = prime(s.pos, s.vel, s.acc, s.top, s.counters, s.pair_i, s.pair_j,
-                         s.pair_hist, s.n_pairs, s.ref_pos, self.params, self.workspace)
+            code = prime(self.state, self.params, self.workspace)
             if code != FAIL_LIST_OVERFLOW:
                 return
             self._grow_list()
@@ -85,7 +94,7 @@ class Simulation:
     @property
     def time(self) -> float:
         """Simulated time [s]."""
-        return float(self.state.clock[C_T])
+        return self.state.time
 
     @property
     def done(self) -> bool:
@@ -98,19 +107,17 @@ class Simulation:
 
     def advance_to(self, t_end: float, progress: ProgressFn | None = None) -> None:
         """Run the compiled loop until the clock reads t_end [s]; raise on failure."""
-        info = np.zeros(N_INFO)
+        info = records.record(records.INFO)
         while self.time < t_end:
-            s = self.state
-            code = advance(s.pos, s.vel, s.acc, s.top, s.clock, s.counters, s.pair_i, s.pair_j,
-                           s.pair_hist, s.n_pairs, s.ref_pos, self.params, t_end, s.sums,
-                           s.profile, info, EVENTS_PER_CALL, self.workspace)
+            code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
             if code == FAIL_LIST_OVERFLOW:
                 self._grow_list()
                 continue
             if code != OK:
-                raise describe(code, info, self.config)
+                raise describe(code, info[0], self.config)
             if progress is not None:
-                progress(self.time, int(s.counters[K_STEPS]), int(s.counters[K_JUMPS]))
+                counters = self.state.counters[0]
+                progress(self.time, int(counters["steps"]), int(counters["jumps"]))
 
     def close_interval(self) -> dict:
         """Turn the open interval's sums into its results and open the next interval."""
@@ -118,21 +125,25 @@ class Simulation:
         s = self.state
         rec = self.record
         row = {"t_start": rec.interval_start, "t_end": self.time}
-        row.update(interval_measurements(s.sums, self.params, ke - rec.start_energy[0],
-                                         el - rec.start_energy[1]))
-        profiles = interval_profiles(s.profile, self.params, float(s.sums[S_PROFILE_T]))
+        row.update(
+            interval_measurements(
+                s.sums, self.params, ke - rec.start_energy[0], el - rec.start_energy[1]
+            )
+        )
+        profiles = interval_profiles(s.profile, self.params, float(s.sums[0]["profile_t"]))
         if -row["energy_residual"] > self.config.numerics.max_energy_created:
             raise energy_failure(row, self.config)
         out = {"measurements": row, "profiles": profiles}
         rec.intervals.append(out)
-        s.sums[:] = 0.0
-        s.profile[:] = 0.0
+        s.sums.fill(0)
+        s.profile.fill(0)
         rec.interval_start = self.time
         rec.start_energy = (ke, el)
         return out
 
-    def run(self, progress: ProgressFn | None = None,
-            on_boundary: BoundaryFn | None = None) -> RunRecord:
+    def run(
+        self, progress: ProgressFn | None = None, on_boundary: BoundaryFn | None = None
+    ) -> RunRecord:
         """Run to the end of the schedule; `on_boundary(sim, boundary)` after each boundary."""
         for boundary in self.schedule:
             if boundary.time <= self.time:

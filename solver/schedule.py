@@ -5,6 +5,7 @@ there), so the boundaries shape the trajectory: they depend on the config alone,
 when a run was started, stopped or resumed, and not on its duration either, so that a run
 extended to a longer duration takes the very steps of one run that long from the start.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -41,11 +42,13 @@ def schedule(config: RunConfig) -> list[Boundary]:
     snapshots = _grid(rn.snapshot_every, rn.duration)
     # interval ends first, so that a merged boundary keeps the interval end's exact time
     times = np.concatenate([ends, checkpoints, snapshots])
-    kind = np.concatenate([np.zeros(len(ends)), np.ones(len(checkpoints)), np.full(len(snapshots), 2)])
+    kind = np.concatenate(
+        [np.zeros(len(ends)), np.ones(len(checkpoints)), np.full(len(snapshots), 2)]
+    )
     order = np.argsort(times, kind="stable")
     tol = MERGE_TOLERANCE * rn.interval
     out: list[list] = []
-    for t, k in zip(times[order], kind[order]):
+    for t, k in zip(times[order], kind[order], strict=True):
         if out and t - out[-1][0] <= tol:
             entry = out[-1]
             if k == 0:

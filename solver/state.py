@@ -1,23 +1,21 @@
-"""The solver's state record and the scalar parameters its kernels read.
+"""The solver's state record: every array the time loop changes.
 
-`SolverState` holds every array the time loop changes; it is exactly what a checkpoint
-stores, and a run continued from it equals the uninterrupted run bit for bit.
+`SolverState` is exactly what a checkpoint stores, and a run continued from it equals the
+uninterrupted run bit for bit. Scalars live in one-element records (solver.records), so the
+kernels and storage name every field they use.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
 
 import numpy as np
 
+from . import records as rec
 from .config import RunConfig
-from .layout import (C_PROFILE_T, C_T, INT_SNOFLO1988, INT_VERLET, LAW_SNOFLO1988,
-                     LAW_WALTON_BRAUN, N_CLOCK, N_COUNTERS, N_PARAMS, N_PROFILE, N_SUMS,
-                     N_TOP, P_BIN_H, P_D, P_DT, P_FREE_FLIGHT, P_G, P_G_DISKS, P_INTEGRATOR,
-                     P_K1, P_K2, P_L, P_LAW, P_MASS, P_MTOP, P_OVERLAP_MAX, P_PARTS, P_PROFILE_DT,
-                     P_SKIN, P_U, P_VERLET_LIST, P_W, P_X_FLOOR, P_Y_CEILING, T_AY, T_Y,
-                     T_Y_REF)
-from .neighbours import PAIR_DTYPE, all_pairs, empty_history
 
+#: integer type of the pair list's disk ids (half the bytes of int64 per entry streamed)
+PAIR_DTYPE = np.int32
 #: pair-list capacity per free disk for a Verlet list, before it has to grow
 LIST_SLOTS_PER_DISK = 6
 
@@ -25,53 +23,50 @@ LIST_SLOTS_PER_DISK = 6
 class SolverState(NamedTuple):
     """Everything the time loop updates. Shapes: N free disks, P pair-list capacity, B bins."""
 
-    pos: np.ndarray        #: (N, 2) centres [m], x in [0, L)
-    vel: np.ndarray        #: (N, 2) velocities [m/s]
-    acc: np.ndarray        #: (N, 2) accelerations at the last force evaluation [m/s^2]
-    top: np.ndarray        #: (N_TOP,) top block, see layout.T_*
-    clock: np.ndarray      #: (N_CLOCK,) simulated time and last profile sample [s]
-    counters: np.ndarray   #: (N_COUNTERS,) int64 steps, jumps, overlaps, rebuilds
-    pair_i: np.ndarray     #: (P,) int32 first disk of each listed pair
-    pair_j: np.ndarray     #: (P,) int32 partner id (free disk > i, or wall disk)
-    pair_hist: np.ndarray  #: (P, N_HIST) contact history, see layout.H_*
-    n_pairs: np.ndarray    #: (1,) int64 live length of the pair list
-    ref_pos: np.ndarray    #: (N, 2) centres when the Verlet list was built [m]
-    sums: np.ndarray       #: (N_SUMS,) sums of the current averaging interval
-    profile: np.ndarray    #: (B, N_PROFILE) y-profile sums of the current interval
+    pos: np.ndarray  #: (N, 2) centres [m], x in [0, L)
+    vel: np.ndarray  #: (N, 2) velocities [m/s]
+    acc: np.ndarray  #: (N, 2) accelerations at the last force evaluation [m/s^2]
+    top: np.ndarray  #: (1,) records.TOP, the top block
+    clock: np.ndarray  #: (1,) records.CLOCK
+    counters: np.ndarray  #: (1,) records.COUNTERS, including the list's live length
+    pair_i: np.ndarray  #: (P,) int32 first disk of each listed pair
+    pair_j: np.ndarray  #: (P,) int32 partner id (free disk > i, or wall disk)
+    pair_hist: np.ndarray  #: (P,) records.HIST, contact history of each listed pair
+    ref_pos: np.ndarray  #: (N, 2) centres when the Verlet list was built [m]
+    sums: np.ndarray  #: (1,) records.SUMS of the current averaging interval
+    profile: np.ndarray  #: (B,) records.PROFILE, y-profile sums of the current interval
 
-    def copy(self) -> "SolverState":
+    def copy(self) -> SolverState:
         """A deep copy (the kernels change arrays in place)."""
         return SolverState(*(a.copy() for a in self))
 
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.clock[0]["t"])
 
-def make_params(config: RunConfig) -> np.ndarray:
-    """The kernels' parameter vector (layout.P_*), SI units."""
-    p = config.particles
-    d = p.diameter
-    prm = np.zeros(N_PARAMS)
-    prm[P_D] = d
-    prm[P_MASS] = p.mass
-    prm[P_K1] = p.k_load
-    prm[P_K2] = p.k2
-    prm[P_L] = config.scene.width * d
-    prm[P_W] = config.scene.width
-    prm[P_U] = config.shear_speed
-    prm[P_MTOP] = config.top_mass
-    prm[P_G] = config.drive.gravity
-    prm[P_G_DISKS] = config.drive.gravity if config.drive.gravity_on_disks else 0.0
-    prm[P_DT] = config.numerics.dt
-    prm[P_LAW] = LAW_WALTON_BRAUN if config.numerics.contact_law == "walton_braun" else LAW_SNOFLO1988
-    prm[P_INTEGRATOR] = INT_VERLET if config.numerics.integrator == "verlet" else INT_SNOFLO1988
-    prm[P_FREE_FLIGHT] = 1.0 if config.numerics.free_flight else 0.0
-    prm[P_OVERLAP_MAX] = config.numerics.overlap_limit * d
-    prm[P_Y_CEILING] = config.ceiling_d * d
-    prm[P_PROFILE_DT] = config.run.profile_every
-    prm[P_BIN_H] = config.run.profile_bin * d
-    prm[P_SKIN] = config.numerics.skin * d
-    prm[P_VERLET_LIST] = 1.0 if config.search == "cell_list" else 0.0
-    prm[P_X_FLOOR] = 0.0
-    prm[P_PARTS] = config.partitions
-    return prm
+    @property
+    def n_pairs(self) -> int:
+        """Live length of the pair list [-]."""
+        return int(self.counters[0]["n_pairs"])
+
+
+def empty_history(n_pairs: int) -> np.ndarray:
+    """History records of pairs that have never touched."""
+    hist = np.zeros(n_pairs, dtype=rec.HIST)
+    hist["s1"] = np.inf
+    hist["s2"] = np.inf
+    return hist
+
+
+def all_pairs(n_free: int, n_wall: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every free-free pair (i < j) and every free-wall pair, sorted: (pair_i, pair_j)."""
+    ii, jj = [], []
+    for i in range(n_free):
+        partners = list(range(i + 1, n_free)) + list(range(n_free, n_free + 2 * n_wall))
+        ii.extend([i] * len(partners))
+        jj.extend(partners)
+    return np.asarray(ii, dtype=PAIR_DTYPE), np.asarray(jj, dtype=PAIR_DTYPE)
 
 
 def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -108,16 +103,49 @@ def initial_state(config: RunConfig) -> SolverState:
         pair_i = np.zeros(capacity, dtype=PAIR_DTYPE)
         pair_j = np.zeros(capacity, dtype=PAIR_DTYPE)
         n_pairs = 0
-    top = np.zeros(N_TOP)
-    top[T_Y] = (config.scene.rows + 1 - 0.05) * config.particles.diameter
-    top[T_Y_REF] = np.nan  # forces a list build at the first step
-    top[T_AY] = -config.drive.gravity
-    clock = np.zeros(N_CLOCK)
-    clock[C_T] = 0.0
-    clock[C_PROFILE_T] = 0.0
+    top = rec.record(rec.TOP)
+    top["y"] = (config.scene.rows + 1 - 0.05) * config.particles.diameter
+    top["y_ref"] = np.nan  # forces a list build at the first step
+    top["ay"] = -config.drive.gravity
+    counters = rec.record(rec.COUNTERS)
+    counters["n_pairs"] = n_pairs
     return SolverState(
-        pos=pos, vel=vel, acc=np.zeros((n, 2)), top=top, clock=clock,
-        counters=np.zeros(N_COUNTERS, dtype=np.int64), pair_i=pair_i, pair_j=pair_j,
-        pair_hist=empty_history(len(pair_i)), n_pairs=np.array([n_pairs], dtype=np.int64),
-        ref_pos=pos.copy(), sums=np.zeros(N_SUMS),
-        profile=np.zeros((config.profile_bins, N_PROFILE)))
+        pos=pos,
+        vel=vel,
+        acc=np.zeros((n, 2)),
+        top=top,
+        clock=rec.record(rec.CLOCK),
+        counters=counters,
+        pair_i=pair_i,
+        pair_j=pair_j,
+        pair_hist=empty_history(len(pair_i)),
+        ref_pos=pos.copy(),
+        sums=rec.record(rec.SUMS),
+        profile=np.zeros(config.profile_bins, dtype=rec.PROFILE),
+    )
+
+
+def _from_columns(columns: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """Records of `dtype` from a plain array whose last axis holds the fields in order."""
+    out = np.zeros(columns.shape[:-1], dtype=dtype)
+    for k, name in enumerate(dtype.names or ()):
+        out[name] = columns[..., k]
+    return out
+
+
+def state_from_arrays(arrays: dict[str, np.ndarray]) -> SolverState:
+    """The state from a checkpoint's arrays, of this format or of format 1 (0.1.x).
+
+    Format 1 stored the records as plain vectors in the field order of solver.records and
+    the list's live length as its own (1,) array `n_pairs`.
+    """
+    if arrays["top"].dtype.names is not None:
+        return SolverState(**{name: arrays[name] for name in SolverState._fields})
+    old = dict(arrays)
+    counters = np.append(old.pop("counters"), old.pop("n_pairs"))
+    old["counters"] = _from_columns(counters.reshape(1, -1), rec.COUNTERS)
+    for name, dtype in (("top", rec.TOP), ("clock", rec.CLOCK), ("sums", rec.SUMS)):
+        old[name] = _from_columns(old[name].reshape(1, -1), dtype)
+    old["pair_hist"] = _from_columns(old["pair_hist"], rec.HIST)
+    old["profile"] = _from_columns(old["profile"], rec.PROFILE)
+    return SolverState(**old)

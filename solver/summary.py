@@ -5,6 +5,7 @@ averaging interval): s / sqrt(n) with the sample standard deviation s; it needs 
 intervals and is NaN otherwise. Intervals are long against the flow's correlation time
 (thousands of collisions), which is what makes them independent batches.
 """
+
 from __future__ import annotations
 
 import csv
@@ -12,11 +13,18 @@ import io
 import json
 import math
 
-from .measure import MEASUREMENTS
+from .outputs import MEASUREMENTS
 
 #: the thesis's quantities, in table order, and the overlap counting of multi-contacts
-TABLE_COLUMNS = ("stress_ratio", "multi_stress_ratio", "shear_fraction", "contact_time_fraction",
-                 "multi_contact_time_fraction", "multi_overlap_time_fraction", "flow_depth_d")
+TABLE_COLUMNS = (
+    "stress_ratio",
+    "multi_stress_ratio",
+    "shear_fraction",
+    "contact_time_fraction",
+    "multi_contact_time_fraction",
+    "multi_overlap_time_fraction",
+    "flow_depth_d",
+)
 
 
 def mean_and_error(values: list[float]) -> tuple[float, float]:
@@ -31,14 +39,22 @@ def mean_and_error(values: list[float]) -> tuple[float, float]:
     return mean, math.sqrt(var / len(xs))
 
 
-def summarize(config: dict, intervals: list[dict], warmup: int = 0, status: str = "completed") -> dict:
+def summarize(
+    config: dict, intervals: list[dict], warmup: int = 0, status: str = "completed"
+) -> dict:
     """The summary document: config, interval rows, mean and uncertainty per measurement."""
     used = intervals[warmup:]
     mean, err = {}, {}
     for name in MEASUREMENTS:
         mean[name], err[name] = mean_and_error([row[name] for row in used])
-    return {"config": config, "status": status, "intervals": intervals,
-            "warmup_intervals": warmup, "mean": mean, "uncertainty": err}
+    return {
+        "config": config,
+        "status": status,
+        "intervals": intervals,
+        "warmup_intervals": warmup,
+        "mean": mean,
+        "uncertainty": err,
+    }
 
 
 def _clean(x):
@@ -82,10 +98,22 @@ def to_table(summary: dict) -> str:
     """A plain-text table: measurements down, intervals and mean +- uncertainty across."""
     rows = summary["intervals"]
     head = ["measurement", *(f"{r['t_start']:g}-{r['t_end']:g} s" for r in rows), "mean", "+-"]
-    body = [[name, *(_fmt(r[name]) for r in rows), _fmt(summary["mean"][name]),
-             _fmt(summary["uncertainty"][name])] for name in MEASUREMENTS]
+    body = [
+        [
+            name,
+            *(_fmt(r[name]) for r in rows),
+            _fmt(summary["mean"][name]),
+            _fmt(summary["uncertainty"][name]),
+        ]
+        for name in MEASUREMENTS
+    ]
     widths = [max(len(str(line[c])) for line in [head, *body]) for c in range(len(head))]
-    lines = ["  ".join(str(v).rjust(w) if c else str(v).ljust(w) for c, (v, w) in
-                       enumerate(zip(line, widths))) for line in [head, *body]]
+    lines = [
+        "  ".join(
+            str(v).rjust(w) if c else str(v).ljust(w)
+            for c, (v, w) in enumerate(zip(line, widths, strict=True))
+        )
+        for line in [head, *body]
+    ]
     lines.insert(1, "-" * len(lines[0]))
     return f"status: {summary['status']}\n" + "\n".join(lines)

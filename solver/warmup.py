@@ -1,4 +1,5 @@
 """Compile (or load from Numba's cache) every kernel a run can need, before the first run."""
+
 from __future__ import annotations
 
 import time
@@ -15,9 +16,18 @@ def warm_up() -> float:
     for integrator in ("verlet", "snoflo1988"):
         for law in ("walton_braun", "snoflo1988"):
             for search, parts in (("all_pairs", 1), ("cell_list", 1), ("cell_list", 2)):
-                run_config(RunConfig.model_validate({
-                    "numerics": {"integrator": integrator, "contact_law": law,
-                                 "neighbour_search": search, "partitions": parts},
-                    "run": {"duration": 2e-5, "interval": 1e-5}}))
+                run_config(
+                    RunConfig.model_validate(
+                        {
+                            "numerics": {
+                                "integrator": integrator,
+                                "contact_law": law,
+                                "neighbour_search": search,
+                                "partitions": parts,
+                            },
+                            "run": {"duration": 2e-5, "interval": 1e-5},
+                        }
+                    )
+                )
             collide(45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0, integrator, law)
     return time.perf_counter() - started

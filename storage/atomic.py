@@ -1,4 +1,5 @@
 """Writing a file so that a crash leaves either the old version or the new one, whole."""
+
 from __future__ import annotations
 
 import os

@@ -5,11 +5,12 @@ with the next stretch of stepping instead of adding to it. Order is kept (a chec
 before the results that depend on it), at most `depth` writes wait, and the first error of
 any write is raised in the run's thread at the next hand-over or at `drain()`.
 """
+
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import Callable
 
 
 class OrderedWriter:

@@ -3,13 +3,17 @@
 ckpt-<seq>.h5  attrs: meta (JSON: format, seq, time [s], record, config_hash, trajectory_hash,
                version, wall_time [s], snapshot_frames), checksum (SHA-256 over every array
                and the meta text)
-  state/<field>             every array of solver.state.SolverState
+  state/<field>             every array of solver.state.SolverState (records as compound types)
   profiles/<name>           (intervals, bins) profiles of the completed intervals
+
+Format 1 (SNOFLO 0.1.x) stored the records as plain vectors; it is read and converted
+(solver.state.state_from_arrays), so its runs resume bit for bit.
 
 A checkpoint is written to a temporary file in the run directory, fsynced, renamed onto its
 final name and the directory fsynced; the newest two are kept. Loading takes the newest one
 whose checksum holds and warns about each newer one it had to pass over.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -22,12 +26,15 @@ from typing import NamedTuple
 import h5py
 import numpy as np
 
-from solver.measure import PROFILES
-from solver.run import RunRecord
-from solver.state import SolverState
+from snoflo.solver.outputs import PROFILES
+from snoflo.solver.run import RunRecord
+from snoflo.solver.state import SolverState, state_from_arrays
+
 from .atomic import atomic_path
 
-FORMAT = "snoflo-checkpoint-1"
+FORMAT = "snoflo-checkpoint-2"
+#: formats this version reads: its own and 0.1.x's
+READABLE = (FORMAT, "snoflo-checkpoint-1")
 KEEP = 2
 _NAME = re.compile(r"^ckpt-(\d{8})\.h5$")
 
@@ -43,13 +50,19 @@ class Checkpoint(NamedTuple):
     seq: int
     state: SolverState
     record: RunRecord
-    meta: dict   #: config_hash, version, wall_time [s], snapshot_frames, time [s]
+    meta: dict  #: config_hash, version, wall_time [s], snapshot_frames, time [s]
 
 
 def _record_json(record: RunRecord) -> str:
     rows = [iv["measurements"] for iv in record.intervals]
-    return json.dumps({"rows": rows, "interval_start": record.interval_start,
-                       "start_energy": list(record.start_energy)}, sort_keys=True)
+    return json.dumps(
+        {
+            "rows": rows,
+            "interval_start": record.interval_start,
+            "start_energy": list(record.start_energy),
+        },
+        sort_keys=True,
+    )
 
 
 def _profile_arrays(record: RunRecord) -> dict[str, np.ndarray]:
@@ -74,7 +87,7 @@ def _checksum(state_arrays: dict, profiles: dict, attrs: dict) -> str:
 
 def checkpoint_paths(run_dir: Path) -> list[tuple[int, Path]]:
     """(seq, path) of the checkpoints in a run directory, newest first."""
-    found = []
+    found: list[tuple[int, Path]] = []
     if not Path(run_dir).is_dir():
         return found
     for p in Path(run_dir).iterdir():
@@ -97,8 +110,13 @@ class CheckpointWriter:
         self.seq += 1
         arrays = state._asdict()
         profiles = _profile_arrays(record)
-        attrs = {"format": FORMAT, "seq": self.seq, "time": float(state.clock[0]),
-                 "record": _record_json(record), **meta}
+        attrs = {
+            "format": FORMAT,
+            "seq": self.seq,
+            "time": state.time,
+            "record": _record_json(record),
+            **meta,
+        }
         final = self.dir / f"ckpt-{self.seq:08d}.h5"
         with atomic_path(final) as tmp, h5py.File(tmp, "w", libver="latest") as f:
             for group, data in (("state", arrays), ("profiles", profiles)):
@@ -122,10 +140,10 @@ def _read(path: Path) -> Checkpoint:
     with h5py.File(path, "r") as f:
         attrs = json.loads(f.attrs["meta"])
         stored = f.attrs["checksum"]
-        arrays = {name: f[f"state/{name}"][()] for name in SolverState._fields}
+        arrays = {name: f[f"state/{name}"][()] for name in f["state"]}
         profiles = {name: f[f"profiles/{name}"][()] for name in f.get("profiles", {})}
-    if attrs.get("format") != FORMAT:
-        raise ValueError(f"not a {FORMAT} file")
+    if attrs.get("format") not in READABLE:
+        raise ValueError(f"not a checkpoint of the formats {', '.join(READABLE)}")
     if _checksum(arrays, profiles, attrs) != stored:
         raise ValueError("checksum mismatch")
     rec = json.loads(attrs.pop("record"))
@@ -133,9 +151,12 @@ def _read(path: Path) -> Checkpoint:
     for k, row in enumerate(rec["rows"]):
         prof = {"y_d": profiles["y_d"], **{n: profiles[n][k] for n in PROFILES}}
         intervals.append({"measurements": row, "profiles": prof})
-    record = RunRecord(intervals=intervals, interval_start=rec["interval_start"],
-                       start_energy=tuple(rec["start_energy"]))
-    return Checkpoint(path, int(attrs["seq"]), SolverState(**arrays), record, attrs)
+    record = RunRecord(
+        intervals=intervals,
+        interval_start=rec["interval_start"],
+        start_energy=tuple(rec["start_energy"]),
+    )
+    return Checkpoint(path, int(attrs["seq"]), state_from_arrays(arrays), record, attrs)
 
 
 def load_latest(run_dir: Path) -> Checkpoint | None:
@@ -148,8 +169,12 @@ def load_latest(run_dir: Path) -> Checkpoint | None:
             failures.append(f"{path.name} ({err})")
             continue
         for bad in failures:
-            warnings.warn(f"checkpoint {bad} is unusable; resuming from {path.name} "
-                          f"(t = {ckpt.meta['time']:.6g} s)", CheckpointWarning, stacklevel=2)
+            warnings.warn(
+                f"checkpoint {bad} is unusable; resuming from {path.name} "
+                f"(t = {ckpt.meta['time']:.6g} s)",
+                CheckpointWarning,
+                stacklevel=2,
+            )
         return ckpt
     if failures:
         raise RuntimeError(f"no usable checkpoint in {run_dir}: " + "; ".join(failures))

@@ -18,6 +18,7 @@ killed (or a machine stopped) at any moment leaves a file that opens with every 
 row, and no counted row that was not written. Creating the file, and ending a
 sitting (status, error, trimmed to its rows), replace it atomically.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,7 +27,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from solver.measure import MEASUREMENTS, PROFILES
+from snoflo.solver.outputs import MEASUREMENTS, PROFILES
+
 from .atomic import atomic_path, fsync_path
 
 RESULTS_NAME = "results.h5"
@@ -58,8 +60,9 @@ def _write_rows(f: h5py.File, start: int, rows: list[dict], profiles: list[dict]
         f["profiles"][name][start:stop] = np.array([pr[name] for pr in profiles])
 
 
-def _create(path: Path, meta: dict, capacity: int, y_d: np.ndarray,
-            rows: list[dict], profiles: list[dict]) -> None:
+def _create(
+    path: Path, meta: dict, capacity: int, y_d: np.ndarray, rows: list[dict], profiles: list[dict]
+) -> None:
     with h5py.File(path, "w") as f:
         _set_meta(f, meta)
         f.attrs["layout"] = LAYOUT
@@ -83,8 +86,15 @@ class ResultsFile:
     """results.h5 of one sitting of a run: opened (or made) at its start, appended to at
     each interval end, finished at its end. Every method writes durably before returning."""
 
-    def __init__(self, run_dir: Path, meta: dict, capacity: int, y_d: np.ndarray,
-                 rows: list[dict], profiles: list[dict]):
+    def __init__(
+        self,
+        run_dir: Path,
+        meta: dict,
+        capacity: int,
+        y_d: np.ndarray,
+        rows: list[dict],
+        profiles: list[dict],
+    ):
         """Hold exactly `rows` (the checkpoint's completed intervals) with status `meta['status']`.
 
         The existing file is reused when it is a running, appendable file of this config and
@@ -113,9 +123,12 @@ class ResultsFile:
         try:
             with h5py.File(self.path, "r", locking=False) as f:
                 a = f.attrs
-                return (a.get("layout") == LAYOUT and a.get("status") == "running"
-                        and a.get("config_hash") == meta["config_hash"]
-                        and int(a["intervals_capacity"]) == self.capacity)
+                return (
+                    a.get("layout") == LAYOUT
+                    and a.get("status") == "running"
+                    and a.get("config_hash") == meta["config_hash"]
+                    and int(a["intervals_capacity"]) == self.capacity
+                )
         except (OSError, KeyError):  # damaged or foreign: made anew from the checkpoint
             return False
 
@@ -164,8 +177,15 @@ def read_results(run_dir: Path) -> dict:
         if "config" in meta:
             meta["config"] = json.loads(meta["config"])
         cols = {c: f["intervals"][c][:n] for c in INTERVAL_COLUMNS}
-        intervals = [{c: (int(cols[c][k]) if c in INTEGER_COLUMNS else float(cols[c][k]))
-                      for c in INTERVAL_COLUMNS} for k in range(n)]
-        profiles = {name: (f["profiles"][name][()] if name == "y_d" else f["profiles"][name][:n])
-                    for name in f["profiles"]}
+        intervals = [
+            {
+                c: (int(cols[c][k]) if c in INTEGER_COLUMNS else float(cols[c][k]))
+                for c in INTERVAL_COLUMNS
+            }
+            for k in range(n)
+        ]
+        profiles = {
+            name: (f["profiles"][name][()] if name == "y_d" else f["profiles"][name][:n])
+            for name in f["profiles"]
+        }
     return {"meta": meta, "intervals": intervals, "profiles": profiles}

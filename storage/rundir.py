@@ -1,11 +1,13 @@
 """Layout of a run directory: config.json, results.h5 (and checkpoints)."""
+
 from __future__ import annotations
 
 import json
 from importlib import metadata
 from pathlib import Path
 
-from solver.config import RunConfig
+from snoflo.solver.config import RunConfig
+
 from .atomic import atomic_path
 
 CONFIG_NAME = "config.json"
@@ -27,9 +29,15 @@ def write_json_atomic(path: Path, data: dict) -> None:
 
 def write_config(run_dir: Path, config: RunConfig) -> None:
     """Store the validated config with its content hash and the package version."""
-    write_json_atomic(Path(run_dir) / CONFIG_NAME, {
-        "config": config.model_dump(mode="json"), "config_hash": config.content_hash(),
-        "version": package_version(), "derived": config.derived()})
+    write_json_atomic(
+        Path(run_dir) / CONFIG_NAME,
+        {
+            "config": config.model_dump(mode="json"),
+            "config_hash": config.content_hash(),
+            "version": package_version(),
+            "derived": config.derived(),
+        },
+    )
 
 
 def read_config(run_dir: Path) -> RunConfig:

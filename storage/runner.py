@@ -6,17 +6,19 @@ thread from copies of the state, while the next stretch is computed. A crash bet
 writes leaves a checkpoint that knows more than the results file; a resume rewrites the
 results from the checkpoint first.
 """
+
 from __future__ import annotations
 
 import copy
 import time
 from pathlib import Path
 
-from solver.config import RunConfig
-from solver.failures import SolverFailure
-from solver.measure import profile_centres
-from solver.run import ProgressFn, Simulation
-from solver.schedule import Boundary
+from snoflo.solver.config import RunConfig
+from snoflo.solver.failures import SolverFailure
+from snoflo.solver.measure import profile_centres
+from snoflo.solver.run import ProgressFn, Simulation
+from snoflo.solver.schedule import Boundary
+
 from .background import OrderedWriter
 from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest
 from .results import ResultsFile
@@ -33,6 +35,7 @@ class _DirectoryRun:
 
     def __init__(self, config: RunConfig, run_dir: Path, resume: bool):
         self.config = config
+        self.config_json = config.model_dump(mode="json")  # written with every meta
         self.dir = run_dir
         ckpt = load_latest(run_dir) if resume else None
         if ckpt is not None and ckpt.meta["trajectory_hash"] != config.trajectory_hash():
@@ -46,8 +49,9 @@ class _DirectoryRun:
         self.results: ResultsFile | None = None  # opened on the writer thread
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.run.snapshot_every is not None:
-            self.trajectory = TrajectoryWriter(run_dir, config.n_free, package_version(),
-                                               self.frames)
+            self.trajectory = TrajectoryWriter(
+                run_dir, config.n_free, package_version(), self.frames
+            )
             if ckpt is None:
                 self._snapshot()
 
@@ -55,9 +59,14 @@ class _DirectoryRun:
         return self.wall_before + time.perf_counter() - self.started
 
     def meta(self, status: str, error: str = "") -> dict:
-        return {"config": self.config.model_dump(mode="json"),
-                "config_hash": self.config.content_hash(), "version": package_version(),
-                "status": status, "error": error, "wall_time": self.wall_time()}
+        return {
+            "config": self.config_json,
+            "config_hash": self.config.content_hash(),
+            "version": package_version(),
+            "status": status,
+            "error": error,
+            "wall_time": self.wall_time(),
+        }
 
     def open_results(self) -> None:
         """Queue the results file as the checkpoint's record stands (start of a sitting)."""
@@ -72,27 +81,56 @@ class _DirectoryRun:
     def append_results(self) -> None:
         """Queue the interval just closed."""
         last = self.sim.record.intervals[-1]
-        self.writer.submit(lambda row, prof, wall: self.results.append(row, prof, wall),
-                           last["measurements"], last["profiles"], self.wall_time())
+        self.writer.submit(
+            lambda row, prof, wall: self._results().append(row, prof, wall),
+            last["measurements"],
+            last["profiles"],
+            self.wall_time(),
+        )
 
     def finish_results(self, status: str, error: str = "") -> None:
-        self.writer.submit(lambda wall: self.results.finish(status, error, wall), self.wall_time())
+        self.writer.submit(
+            lambda wall: self._results().finish(status, error, wall), self.wall_time()
+        )
+
+    def _results(self) -> ResultsFile:
+        """The results file, which the writer thread opened before anything it appends."""
+        if self.results is None:
+            raise RuntimeError("results file used before it was opened")
+        return self.results
 
     def _snapshot(self) -> None:
-        s, p = self.sim.state, self.sim.params
+        if self.trajectory is None:
+            raise RuntimeError("a snapshot of a run without snapshot_every")
+        s, prm = self.sim.state, self.sim.params
         self.frames += 1
-        self.writer.submit(self.trajectory.append, int(s.counters[0]), self.sim.time,
-                           s.pos.copy(), s.vel.copy(), p[4], s.top[1], p[0])
+        self.writer.submit(
+            self.trajectory.append,
+            int(s.counters[0]["steps"]),
+            self.sim.time,
+            s.pos.copy(),
+            s.vel.copy(),
+            prm.period,
+            float(s.top[0]["y"]),
+            prm.d,
+        )
 
     def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
         if boundary.snapshot and self.trajectory is not None:
             self._snapshot()
         if boundary.checkpoint:
-            self.writer.submit(self.checkpoints.write, sim.state.copy(), copy.deepcopy(sim.record), {
-                "config_hash": self.config.content_hash(),
-                "trajectory_hash": self.config.trajectory_hash(),
-                "version": package_version(), "wall_time": self.wall_time(),
-                "snapshot_frames": self.frames})
+            self.writer.submit(
+                self.checkpoints.write,
+                sim.state.copy(),
+                copy.deepcopy(sim.record),
+                {
+                    "config_hash": self.config.content_hash(),
+                    "trajectory_hash": self.config.trajectory_hash(),
+                    "version": package_version(),
+                    "wall_time": self.wall_time(),
+                    "snapshot_frames": self.frames,
+                },
+            )
         if boundary.interval_end:
             self.append_results()
 
@@ -113,8 +151,9 @@ class _DirectoryRun:
         return self.meta("completed")
 
 
-def run_to_directory(config: RunConfig, run_dir: Path, progress: ProgressFn | None = None,
-                     resume: bool = False) -> dict:
+def run_to_directory(
+    config: RunConfig, run_dir: Path, progress: ProgressFn | None = None, resume: bool = False
+) -> dict:
     """Run `config` into `run_dir` (resuming from its newest checkpoint if `resume`).
 
     Returns the results' metadata. A failed run keeps its completed intervals and its last
@@ -123,21 +162,31 @@ def run_to_directory(config: RunConfig, run_dir: Path, progress: ProgressFn | No
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     if not resume and checkpoint_paths(run_dir):
-        raise RunDirectoryError(f"{run_dir} already holds a run: resume it, or choose another directory")
+        raise RunDirectoryError(
+            f"{run_dir} already holds a run: resume it, or choose another directory"
+        )
     job = _DirectoryRun(config, run_dir, resume)
     write_config(run_dir, config)
     return job.run(progress)
 
 
-def resume_directory(run_dir: Path, duration: float | None = None,
-                     progress: ProgressFn | None = None) -> dict:
-    """Continue the run in `run_dir` from its newest checkpoint, optionally to a new duration."""
+def resume_directory(
+    run_dir: Path,
+    duration: float | None = None,
+    progress: ProgressFn | None = None,
+    config: RunConfig | None = None,
+) -> dict:
+    """Continue the run in `run_dir` from its newest checkpoint, optionally to a new duration.
+
+    `config` is the directory's config.json if the caller has read it already.
+    """
     run_dir = Path(run_dir)
-    config = read_config(run_dir)
+    config = read_config(run_dir) if config is None else config
     if duration is not None:
         if duration < config.run.duration:
-            raise RunDirectoryError(f"--duration {duration:g} s is shorter than the run's "
-                                    f"{config.run.duration:g} s")
+            raise RunDirectoryError(
+                f"--duration {duration:g} s is shorter than the run's {config.run.duration:g} s"
+            )
         config = config.with_duration(duration)
         write_config(run_dir, config)
     if not checkpoint_paths(run_dir):

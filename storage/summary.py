@@ -1,9 +1,11 @@
 """The summary document of a run directory (completed intervals only, with the status)."""
+
 from __future__ import annotations
 
 from pathlib import Path
 
-from solver.summary import summarize
+from snoflo.solver.summary import summarize
+
 from .results import read_results
 
 

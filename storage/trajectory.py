@@ -14,6 +14,7 @@ file is written in SWMR mode, so a crash leaves it readable (by SWMR readers) up
 flush; only committed frames count, and a resume rewrites the file with exactly the frames
 its checkpoint had.
 """
+
 from __future__ import annotations
 
 import getpass
@@ -25,16 +26,25 @@ import numpy as np
 from .atomic import atomic_path
 
 TRAJECTORY_NAME = "trajectory.h5"
-_GROUPS = ("particles/disks/box/edges", "particles/disks/position", "particles/disks/velocity",
-           "observables/top_y")
+_GROUPS = (
+    "particles/disks/box/edges",
+    "particles/disks/position",
+    "particles/disks/velocity",
+    "observables/top_y",
+)
 
 
 def _element(f, path, shape, dtype=np.float64):
     g = f.create_group(path)
     g.create_dataset("step", shape=(0,), maxshape=(None,), dtype=np.int64, chunks=(256,))
     g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(256,))
-    g.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                     chunks=(max(1, min(256, 2**20 // max(1, int(np.prod(shape)) * 8))), *shape))
+    g.create_dataset(
+        "value",
+        shape=(0, *shape),
+        maxshape=(None, *shape),
+        dtype=dtype,
+        chunks=(max(1, min(256, 2**20 // max(1, int(np.prod(shape)) * 8))), *shape),
+    )
 
 
 def _create(path: Path, n_free: int, version: str) -> None:
@@ -65,8 +75,9 @@ def _rebuild(path: Path, n_free: int, version: str, frames: int) -> None:
         with h5py.File(path, "r", libver="latest", swmr=True) as src, h5py.File(tmp, "a") as dst:
             available = int(src["snoflo/committed_frames"][0])
             if available < frames:
-                raise RuntimeError(f"{path} has {available} committed frames, the checkpoint "
-                                   f"expects {frames}")
+                raise RuntimeError(
+                    f"{path} has {available} committed frames, the checkpoint expects {frames}"
+                )
             for group in _GROUPS:
                 for name in ("step", "time", "value"):
                     data = src[f"{group}/{name}"][:frames]
@@ -91,14 +102,25 @@ class TrajectoryWriter:
         self.file = h5py.File(path, "a", libver="latest")
         self.frames = committed
         self.file.swmr_mode = True
-    def append(self, step: int, time: float, pos: np.ndarray, vel: np.ndarray, period: float,
-               y_top: float, d: float) -> None:
+
+    def append(
+        self,
+        step: int,
+        time: float,
+        pos: np.ndarray,
+        vel: np.ndarray,
+        period: float,
+        y_top: float,
+        d: float,
+    ) -> None:
         """Write one frame and flush it; the frame counts once the counter is bumped."""
         n = self.frames
-        values = {"particles/disks/box/edges": np.array([period, y_top, d]),
-                  "particles/disks/position": np.column_stack([pos, np.zeros(len(pos))]),
-                  "particles/disks/velocity": np.column_stack([vel, np.zeros(len(vel))]),
-                  "observables/top_y": y_top}
+        values = {
+            "particles/disks/box/edges": np.array([period, y_top, d]),
+            "particles/disks/position": np.column_stack([pos, np.zeros(len(pos))]),
+            "particles/disks/velocity": np.column_stack([vel, np.zeros(len(vel))]),
+            "observables/top_y": y_top,
+        }
         for group, value in values.items():
             for name, data in (("step", step), ("time", time), ("value", value)):
                 ds = self.file[f"{group}/{name}"]

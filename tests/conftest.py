@@ -1,7 +1,8 @@
 """Shared fixtures: small configs of the thesis scene."""
+
 import pytest
 
-from solver import RunConfig
+from snoflo.solver import RunConfig
 
 
 def thesis(**sections) -> RunConfig:

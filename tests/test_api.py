@@ -1,22 +1,28 @@
 """The HTTP API through TestClient, with the registry in a temporary directory."""
+
 import math
 
 import h5py
 import pytest
 from fastapi.testclient import TestClient
 
-from service.api.main import create_app
-from service.registry import Registry
-from service.settings import Settings
-from service.worker import Worker
+from snoflo.service.api.main import create_app
+from snoflo.service.registry import Registry
+from snoflo.service.settings import Settings
+from snoflo.service.worker import Worker
 
 SHORT = {"run": {"duration": 0.01, "interval": 0.005}}
 
 
 @pytest.fixture
 def settings(tmp_path):
-    return Settings(data_dir=tmp_path, max_disks=1000, max_queued=20, max_request_bytes=20_000,
-                    heartbeat_seconds=0.05)
+    return Settings(
+        data_dir=tmp_path,
+        max_disks=1000,
+        max_queued=20,
+        max_request_bytes=20_000,
+        heartbeat_seconds=0.05,
+    )
 
 
 @pytest.fixture
@@ -46,7 +52,8 @@ def test_submit_run_and_read_everything(client, settings):
     summary = client.get(f"/runs/{body['id']}/summary").json()
     assert len(summary["intervals"]) == 2
     assert summary["mean"]["stress_ratio"] == pytest.approx(
-        sum(iv["stress_ratio"] for iv in summary["intervals"]) / 2)
+        sum(iv["stress_ratio"] for iv in summary["intervals"]) / 2
+    )
     csv_text = client.get(f"/runs/{body['id']}/summary?format=csv").text
     assert csv_text.startswith("row,t_start,t_end,stress_ratio")
     result = client.get(f"/runs/{body['id']}/result")
@@ -69,8 +76,9 @@ def test_invalid_config_gives_field_level_422(client):
 def test_caps_give_clear_4xx(client, settings):
     big = client.post("/runs", json={"scene": {"width": 100, "rows": 20, "cols": 100}})
     assert big.status_code == 422 and "exceed this service's cap of 1000" in big.text
-    huge = client.post("/runs", content=b"{" + b" " * 30_000 + b"}",
-                       headers={"content-type": "application/json"})
+    huge = client.post(
+        "/runs", content=b"{" + b" " * 30_000 + b"}", headers={"content-type": "application/json"}
+    )
     assert huge.status_code == 413
     for k in range(20):
         client.post("/runs", json={**SHORT, "run": {**SHORT["run"], "seed": k}})
@@ -99,7 +107,10 @@ def test_cancel_and_resume_longer(client, settings):
 
 
 def test_sweep_table_formats(client, settings):
-    body = {"base": SHORT, "vary": {"drive.overburden": [2000, 40000], "drive.shear_speed_d_per_s": [5000]}}
+    body = {
+        "base": SHORT,
+        "vary": {"drive.overburden": [2000, 40000], "drive.shear_speed_d_per_s": [5000]},
+    }
     sweep = client.post("/sweeps", json=body)
     assert sweep.status_code == 201 and len(sweep.json()["runs"]) == 2
     sid = sweep.json()["id"]
@@ -110,8 +121,14 @@ def test_sweep_table_formats(client, settings):
     rows = table["rows"]
     assert [r["drive.overburden"] for r in rows] == [2000, 40000]
     for r in rows:
-        for q in ("stress_ratio", "multi_stress_ratio", "shear_fraction", "contact_time_fraction",
-                  "multi_contact_time_fraction", "flow_depth_d"):
+        for q in (
+            "stress_ratio",
+            "multi_stress_ratio",
+            "shear_fraction",
+            "contact_time_fraction",
+            "multi_contact_time_fraction",
+            "flow_depth_d",
+        ):
             vals = r[q]["intervals"]
             assert len(vals) == 2 and math.isclose(r[q]["mean"], sum(vals) / 2)
     md = client.get(f"/sweeps/{sid}/table?format=markdown").text
@@ -130,7 +147,12 @@ def test_token_guards_mutating_endpoints(settings, tmp_path):
     app = create_app(settings.model_copy(update={"token": "s3cret"}))
     with TestClient(app) as c:
         assert c.post("/runs", json=SHORT).status_code == 401
-        assert c.post("/runs", json=SHORT, headers={"Authorization": "Bearer nope"}).status_code == 401
-        assert c.post("/runs", json=SHORT, headers={"Authorization": "Bearer s3cret"}).status_code == 201
+        assert (
+            c.post("/runs", json=SHORT, headers={"Authorization": "Bearer nope"}).status_code == 401
+        )
+        assert (
+            c.post("/runs", json=SHORT, headers={"Authorization": "Bearer s3cret"}).status_code
+            == 201
+        )
         assert c.get("/runs").status_code == 200
         assert c.get("/health").json()["queue_depth"] == 1

@@ -5,6 +5,7 @@ operation, valid (positive) and schema-violating (negative); Hypothesis drives a
 them. JSON schemas cannot express NaN, infinities or lone surrogates, so a third test takes
 schemathesis' bodies and puts such values, and other odd strings, into them as raw JSON.
 """
+
 import json
 import math
 import tempfile
@@ -12,11 +13,12 @@ import tempfile
 import pytest
 import schemathesis
 from fastapi.testclient import TestClient
-from hypothesis import HealthCheck, given, settings as hyp_settings
+from hypothesis import HealthCheck, given
+from hypothesis import settings as hyp_settings
 from hypothesis import strategies as st
 
-from service.api.main import create_app
-from service.settings import Settings
+from snoflo.service.api.main import create_app
+from snoflo.service.settings import Settings
 
 _DATA = tempfile.mkdtemp(prefix="snoflo-fuzz-")
 APP = create_app(Settings(data_dir=_DATA, max_queued=100_000))
@@ -24,19 +26,51 @@ SCHEMA = schemathesis.openapi.from_asgi("/openapi.json", APP)
 OPERATIONS = {op.label: op for op in (r.ok() for r in SCHEMA.get_all_operations())}
 JSON_BODIES = ("POST /runs", "POST /sweeps", "POST /runs/{run_id}/resume")
 MODES = (schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE)
-FUZZ = hyp_settings(max_examples=40, deadline=None, derandomize=True,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+FUZZ = hyp_settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 
 #: a float that json.dumps writes as 1e+300 and the test rewrites to 1e309 (inf once parsed)
 _OVERFLOW = 1e300
-ODD = st.sampled_from([math.nan, math.inf, -math.inf, _OVERFLOW, -_OVERFLOW, "\ud800", "\udfff",
-                       "\x00", "\u202e", "\ufeff", "𝔘𝔫𝔦𝔠𝔬𝔡𝔢", "../../etc/passwd", "%00",
-                       "A" * 5000, "", 10**400, -(10**30), True, None, [], {}])
+ODD = st.sampled_from(
+    [
+        math.nan,
+        math.inf,
+        -math.inf,
+        _OVERFLOW,
+        -_OVERFLOW,
+        "\ud800",
+        "\udfff",
+        "\x00",
+        "\u202e",
+        "\ufeff",
+        "𝔘𝔫𝔦𝔠𝔬𝔡𝔢",
+        "../../etc/passwd",
+        "%00",
+        "A" * 5000,
+        "",
+        10**400,
+        -(10**30),
+        True,
+        None,
+        [],
+        {},
+    ]
+)
 
 
 def test_every_route_is_fuzzed():
-    assert {"POST /runs", "GET /runs/{run_id}", "POST /sweeps", "GET /sweeps/{sweep_id}/table",
-            "POST /runs/{run_id}/resume", "GET /health"} <= set(OPERATIONS)
+    assert {
+        "POST /runs",
+        "GET /runs/{run_id}",
+        "POST /sweeps",
+        "GET /sweeps/{sweep_id}/table",
+        "POST /runs/{run_id}/resume",
+        "GET /health",
+    } <= set(OPERATIONS)
 
 
 def _with_inputs(op) -> bool:
@@ -44,8 +78,12 @@ def _with_inputs(op) -> bool:
 
 
 #: negative cases need an input to break: GET /health has none
-CASES = [(label, mode) for label in sorted(OPERATIONS) for mode in MODES
-         if mode is MODES[0] or _with_inputs(OPERATIONS[label])]
+CASES = [
+    (label, mode)
+    for label in sorted(OPERATIONS)
+    for mode in MODES
+    if mode is MODES[0] or _with_inputs(OPERATIONS[label])
+]
 
 
 @pytest.mark.parametrize("label, mode", CASES, ids=[f"{lb}-{m.value}" for lb, m in CASES])
@@ -89,8 +127,11 @@ def test_non_finite_numbers_and_odd_strings_never_give_5xx(label, data):
         body = _replace(body, path, data.draw(ODD))
         paths = list(_leaves(body))
     if data.draw(st.booleans()):  # an odd key as well
-        body = {**body, data.draw(st.sampled_from(["\ud800", "\x00", "drive.\u202e"])): data.draw(ODD)} \
-            if isinstance(body, dict) else body
+        body = (
+            {**body, data.draw(st.sampled_from(["\ud800", "\x00", "drive.\u202e"])): data.draw(ODD)}
+            if isinstance(body, dict)
+            else body
+        )
     raw = json.dumps(body).replace("1e+300", "1e309").encode("utf-8", "surrogatepass")
     path = case.formatted_path
     with TestClient(APP) as client:
@@ -100,4 +141,5 @@ def test_non_finite_numbers_and_odd_strings_never_give_5xx(label, data):
 
     def refuse(token):
         raise AssertionError(f"non-standard JSON token {token} in the answer")
+
     json.loads(text, parse_constant=refuse)

@@ -1,4 +1,5 @@
 """The command line, run as a user runs it."""
+
 import json
 import subprocess
 import sys
@@ -6,13 +7,17 @@ import sys
 import h5py
 import pytest
 
-from service.cli import main
-from solver.measure import MEASUREMENTS
+from snoflo.service.cli import main
+from snoflo.solver.outputs import MEASUREMENTS
 
 
 def snoflo(*args):
-    return subprocess.run([sys.executable, "-m", "service.cli", *args], capture_output=True,
-                          text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "snoflo.service.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 @pytest.fixture
@@ -36,7 +41,8 @@ def test_run_writes_results_and_summary_formats(short_config, tmp_path, capsys):
     assert doc["config"]["drive"]["overburden"] == 15000
     assert set(doc["intervals"][0]) == {"t_start", "t_end", *MEASUREMENTS}
     assert doc["mean"]["stress_ratio"] == pytest.approx(
-        sum(r["stress_ratio"] for r in doc["intervals"]) / 2)
+        sum(r["stress_ratio"] for r in doc["intervals"]) / 2
+    )
     assert main(["summary", str(out), "--format", "csv"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[0].startswith("row,t_start,t_end,stress_ratio") and len(lines) == 5
@@ -47,7 +53,10 @@ def test_bad_config_exits_2_naming_the_field(tmp_path):
     bad.write_text('{"particles": {"mass": -1}}')
     result = snoflo("run", str(bad), "--out", str(tmp_path / "x"))
     assert result.returncode == 2
-    assert "particles.mass: Input should be greater than or equal to 0.000000000000000001" in result.stderr
+    assert (
+        "particles.mass: Input should be greater than or equal to 0.000000000000000001"
+        in result.stderr
+    )
 
 
 def test_failed_run_exits_3(tmp_path):
@@ -61,8 +70,13 @@ def test_failed_run_exits_3(tmp_path):
 def test_collide_and_calibrate_json(capsys):
     assert main(["collide", "--restitution", "0.7", "--speed", "2", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
-    assert set(r) >= {"restitution", "contact_time", "max_overlap", "analytic_restitution",
-                      "analytic_contact_time"}
+    assert set(r) >= {
+        "restitution",
+        "contact_time",
+        "max_overlap",
+        "analytic_restitution",
+        "analytic_contact_time",
+    }
     assert abs(r["restitution"] - 0.7) < 1e-3
     assert main(["calibrate", "--restitution", "0.7", "--integrator", "snoflo1988", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["k_ratio"] == pytest.approx(0.45, abs=0.003)

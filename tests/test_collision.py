@@ -1,10 +1,11 @@
-"""The isolated head-on collision against the analytic law (SPEC section 2)."""
+"""The isolated head-on collision against the analytic law (docs/model.md, "Contact laws")."""
+
 import math
 
 import numpy as np
 import pytest
 
-from solver.collision import calibrate, collide
+from snoflo.solver.collision import calibrate, collide
 
 K1, M, DT = 45000.0, 5e-7, 1e-7
 
@@ -28,15 +29,21 @@ def test_thesis_integrator_with_its_calibration_gives_its_restitution():
 
 @pytest.mark.parametrize("integrator", ["verlet", "snoflo1988"])
 def test_restitution_does_not_depend_on_impact_speed(integrator):
-    values = [collide(K1, K1 / 0.49, M, DT, v, integrator)["restitution"]
-              for v in (0.01, 0.1, 1.0, 10.0)]
+    values = [
+        collide(K1, K1 / 0.49, M, DT, v, integrator)["restitution"] for v in (0.01, 0.1, 1.0, 10.0)
+    ]
     assert max(values) - min(values) < 1e-9
 
 
 def test_1988_error_is_first_order_and_far_above_verlet():
     exact = math.sqrt(0.49)
-    err = {integ: [abs(collide(K1, K1 / 0.49, M, dt, 1.0, integ)["restitution"] - exact)
-                   for dt in (4e-7, 2e-7, 1e-7)] for integ in ("verlet", "snoflo1988")}
+    err = {
+        integ: [
+            abs(collide(K1, K1 / 0.49, M, dt, 1.0, integ)["restitution"] - exact)
+            for dt in (4e-7, 2e-7, 1e-7)
+        ]
+        for integ in ("verlet", "snoflo1988")
+    }
     ratios = np.array(err["snoflo1988"][:-1]) / np.array(err["snoflo1988"][1:])
     np.testing.assert_allclose(ratios, 2.0, rtol=0.15)
     assert max(err["verlet"]) < 0.1 * min(err["snoflo1988"])

@@ -1,11 +1,14 @@
 """Config validation: defaults are the thesis, bad input names its field and bound."""
+
 import json
+import subprocess
+import sys
 
 import pytest
 from pydantic import ValidationError
 
-from solver import RunConfig, load_config
-from solver.config import canonical_json
+from snoflo.solver import RunConfig, load_config
+from snoflo.solver.config import canonical_json
 
 
 def test_defaults_are_the_thesis_scene():
@@ -24,21 +27,44 @@ def test_alternative_spellings_give_the_same_run():
     assert b.particles.k2 == RunConfig().particles.k2
 
 
-@pytest.mark.parametrize("data, field, bound", [
-    ({"particles": {"diameter": -1}}, "particles.diameter", "greater than or equal to 0.000000001"),
-    ({"particles": {"restitution": 5e-324}}, "particles.restitution", "greater than or equal to 0.01"),
-    ({"scene": {"cols": 5}}, "scene.cols = 5 is wider than the cell", "scene.width = 4"),
-    ({"scene": {"width": 2}}, "scene.width", "greater than or equal to 3"),
-    ({"run": {"duration": 1.0, "interval": 0.3}}, "run.duration", "whole number"),
-    ({"particles": {"k_unload": 1000}}, "particles.k_unload", "must be >= particles.k_load"),
-    ({"particles": {"restitution": 0.5, "k_unload": 2e5}}, "particles.restitution", "not both"),
-    ({"scene": {"rows": 10000, "cols": 1000, "width": 1000}}, "free disks", "exceeds"),
-    ({"numerics": {"dt": 1e-3}, "run": {"duration": 1e4, "interval": 1e4}}, "numerics.dt", "stability limit"),
-    ({"numerics": {"dt": 1e-12}, "run": {"duration": 100, "interval": 100}}, "steps", "exceeds"),
-    ({"drive": {"pressure": 3}}, "drive.pressure", "Extra inputs are not permitted"),
-    ({"run": {"interval": 5e-324}}, "run.interval", "more than 1000000 intervals"),
-    ({"run": {"checkpoint_every": 1e-9}}, "run.checkpoint_every", "more than 1000000 boundaries"),
-])
+@pytest.mark.parametrize(
+    "data, field, bound",
+    [
+        (
+            {"particles": {"diameter": -1}},
+            "particles.diameter",
+            "greater than or equal to 0.000000001",
+        ),
+        (
+            {"particles": {"restitution": 5e-324}},
+            "particles.restitution",
+            "greater than or equal to 0.01",
+        ),
+        ({"scene": {"cols": 5}}, "scene.cols = 5 is wider than the cell", "scene.width = 4"),
+        ({"scene": {"width": 2}}, "scene.width", "greater than or equal to 3"),
+        ({"run": {"duration": 1.0, "interval": 0.3}}, "run.duration", "whole number"),
+        ({"particles": {"k_unload": 1000}}, "particles.k_unload", "must be >= particles.k_load"),
+        ({"particles": {"restitution": 0.5, "k_unload": 2e5}}, "particles.restitution", "not both"),
+        ({"scene": {"rows": 10000, "cols": 1000, "width": 1000}}, "free disks", "exceeds"),
+        (
+            {"numerics": {"dt": 1e-3}, "run": {"duration": 1e4, "interval": 1e4}},
+            "numerics.dt",
+            "stability limit",
+        ),
+        (
+            {"numerics": {"dt": 1e-12}, "run": {"duration": 100, "interval": 100}},
+            "steps",
+            "exceeds",
+        ),
+        ({"drive": {"pressure": 3}}, "drive.pressure", "Extra inputs are not permitted"),
+        ({"run": {"interval": 5e-324}}, "run.interval", "more than 1000000 intervals"),
+        (
+            {"run": {"checkpoint_every": 1e-9}},
+            "run.checkpoint_every",
+            "more than 1000000 boundaries",
+        ),
+    ],
+)
 def test_invalid_input_names_field_and_bound(data, field, bound):
     with pytest.raises(ValidationError) as err:
         RunConfig.model_validate(data)
@@ -48,7 +74,9 @@ def test_invalid_input_names_field_and_bound(data, field, bound):
 
 def test_toml_and_json_load_alike(tmp_path):
     (tmp_path / "a.toml").write_text("[drive]\noverburden = 15000\n[run]\nseed = 3\n")
-    (tmp_path / "a.json").write_text(json.dumps({"drive": {"overburden": 15000}, "run": {"seed": 3}}))
+    (tmp_path / "a.json").write_text(
+        json.dumps({"drive": {"overburden": 15000}, "run": {"seed": 3}})
+    )
     a, b = load_config(tmp_path / "a.toml"), load_config(tmp_path / "a.json")
     assert a == b and a.content_hash() == b.content_hash()
     assert a.content_hash() != RunConfig().content_hash()
@@ -60,8 +88,13 @@ def test_hashes_of_configs_stored_before_partitions_are_kept():
     # the hashes this config had before numerics.partitions existed (version 0.1.0): run
     # directories and registry rows written then must still match
     config = RunConfig.model_validate({"drive": {"overburden": 15000}})
-    assert config.content_hash() == "aadc9bd58a416eb58bf71bf8b7d899ee55be13e97ce4f53376d87646f57b3580"
-    assert config.trajectory_hash() == "17aa38bc2e496b0a8c59d4942fa8f91aeccf5c0d02a665cc73800d8f8fd7a3a9"
+    assert (
+        config.content_hash() == "aadc9bd58a416eb58bf71bf8b7d899ee55be13e97ce4f53376d87646f57b3580"
+    )
+    assert (
+        config.trajectory_hash()
+        == "17aa38bc2e496b0a8c59d4942fa8f91aeccf5c0d02a665cc73800d8f8fd7a3a9"
+    )
     two = RunConfig.model_validate({"drive": {"overburden": 15000}, "numerics": {"partitions": 2}})
     assert two.content_hash() != config.content_hash()
     assert two.trajectory_hash() != config.trajectory_hash()
@@ -72,3 +105,25 @@ def test_derived_values_are_exposed():
     d = RunConfig().derived()
     assert d["dt_over_tc"] == pytest.approx(1e-7 / d["contact_time"])
     assert d["contact_time_wall"] > d["contact_time"]
+
+
+def test_validating_a_config_and_serving_the_api_load_no_kernel():
+    code = (
+        "import sys\n"
+        "from snoflo.solver.config import RunConfig\n"
+        "RunConfig.model_validate({'drive': {'overburden': 15000}}).content_hash()\n"
+        "import snoflo.service.api.main\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'llvmlite')))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_hashes_are_computed_once_and_copies_are_validated():
+    config = RunConfig.model_validate({"drive": {"overburden": 15000}})
+    assert config.content_hash() is config.content_hash()
+    longer = config.model_copy(update={"run": {**config.run.model_dump(), "duration": 2.0}})
+    assert longer.run.duration == 2.0 and longer.content_hash() != config.content_hash()
+    assert longer.trajectory_hash() == config.trajectory_hash()
+    with pytest.raises(ValidationError):
+        config.model_copy(update={"run": {**config.run.model_dump(), "interval": 3.0}})

@@ -1,8 +1,9 @@
 """Walton-Braun path independence, and the 1988 rule's different re-loading."""
+
 import numpy as np
 
-from solver.contact import pair_force
-from solver.layout import LAW_SNOFLO1988, LAW_WALTON_BRAUN
+from snoflo.solver.codes import LAW_SNOFLO1988, LAW_WALTON_BRAUN
+from snoflo.solver.contact import pair_force
 
 D, K1, K2 = 1e-3, 45000.0, 45000.0 / 0.49
 

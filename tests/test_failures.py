@@ -1,11 +1,13 @@
-"""Every failure mode of SPEC section 6 that soft disks can hit is detected and named."""
+"""Every failure mode of docs/model.md ("Failures") that soft disks can hit is detected and
+named."""
+
 import h5py
 import numpy as np
 import pytest
-
 from conftest import thesis
-from solver import Simulation, SolverFailure, run_config
-from storage.runner import run_to_directory
+
+from snoflo.solver import Simulation, SolverFailure, run_config
+from snoflo.storage.runner import run_to_directory
 
 SHORT = {"duration": 0.05, "interval": 0.025}
 
@@ -25,7 +27,10 @@ def test_too_large_step_is_reported_with_its_ratio():
 
 
 def test_step_beyond_the_stability_limit_is_rejected_up_front():
-    with pytest.raises(ValueError, match=r"numerics.dt = 5e-06 s is dt/t_c = 0.794, above the verlet stability limit 0.524"):
+    with pytest.raises(
+        ValueError,
+        match=r"numerics.dt = 5e-06 s is dt/t_c = 0.794, above the verlet stability limit 0.524",
+    ):
         thesis(numerics={"dt": 5e-6})
 
 

@@ -1,16 +1,16 @@
 """Contact forces against the naive O(N^2) reference, and Newton's third law."""
+
 import numpy as np
 import pytest
-
-from solver import RunConfig
-from solver.forces import (E_ACTIVE, E_FX, E_FY, E_MULTI, E_MULTI_OVERLAP, E_OVERLAPS,
-                           evaluate_forces)
-from solver.jit import kernel
-from solver.layout import P_PARTS, P_X_FLOOR, T_X, T_Y
-from solver.neighbours import all_pairs, empty_history
-from solver.state import make_params
-from solver.workspace import make_workspace
 from naive import naive_forces
+
+from snoflo.solver import RunConfig
+from snoflo.solver import records as rec
+from snoflo.solver.forces import evaluate_forces
+from snoflo.solver.jit import kernel
+from snoflo.solver.params import make_params
+from snoflo.solver.state import SolverState, all_pairs, empty_history
+from snoflo.solver.workspace import make_workspace
 
 
 def random_packing(rng, n, width, height, d):
@@ -22,15 +22,37 @@ def random_packing(rng, n, width, height, d):
 
 
 @kernel
-def _evaluate_once(pos, top, pi, pj, n_pairs, hist, params, ws):
-    evaluate_forces(pos, top, pi, pj, n_pairs, hist, params, ws.frc, ws.ev, ws)
+def _evaluate_once(st, prm, ws):
+    evaluate_forces(st, prm, ws)
 
 
-def evaluate(pos, top, pi, pj, hist, params):
-    """Forces (N, 2) [N] and the evaluation report of one evaluation, as the loop calls it."""
-    ws = make_workspace(len(pos), params, len(pi))
-    _evaluate_once(pos, top, pi, pj, len(pi), hist, params, ws)
-    return ws.frc, ws.ev
+def top_record(y, x=0.0):
+    top = rec.record(rec.TOP)
+    top["x"], top["y"] = x, y
+    return top
+
+
+def evaluate(pos, top, pi, pj, hist, prm):
+    """Forces (N, 2) [N] and the records.EVAL report of one evaluation, as the loop calls it."""
+    counters = rec.record(rec.COUNTERS)
+    counters["n_pairs"] = len(pi)
+    st = SolverState(
+        pos=pos,
+        vel=np.zeros_like(pos),
+        acc=np.zeros_like(pos),
+        top=top,
+        clock=rec.record(rec.CLOCK),
+        counters=counters,
+        pair_i=pi,
+        pair_j=pj,
+        pair_hist=hist,
+        ref_pos=pos.copy(),
+        sums=rec.record(rec.SUMS),
+        profile=np.zeros(1, dtype=rec.PROFILE),
+    )
+    ws = make_workspace(len(pos), prm, len(pi))
+    _evaluate_once(st, prm, ws)
+    return ws.frc, ws.ev[0]
 
 
 @pytest.mark.parametrize("parts", [1, 2, 5])
@@ -38,39 +60,65 @@ def evaluate(pos, top, pi, pj, hist, params):
 def test_forces_match_naive_reference(seed, parts):
     rng = np.random.default_rng(seed)
     config = RunConfig.model_validate({"scene": {"width": 8, "rows": 4, "cols": 8}})
-    params = make_params(config)
-    params[P_PARTS] = parts
     d = config.particles.diameter
+    prm = make_params(config)._replace(parts=parts, x_floor=rng.uniform(0, 8 * d))
     pos = random_packing(rng, 32, 8, 4, d)
     pos[:, 0] = np.mod(pos[:, 0], 8 * d)
     y_top = pos[:, 1].max() + 0.9 * d
-    top = np.zeros(8)
-    top[T_X] = rng.uniform(0, 8 * d)
-    top[T_Y] = y_top
-    params[P_X_FLOOR] = rng.uniform(0, 8 * d)
+    top = top_record(y_top, rng.uniform(0, 8 * d))
     pos[:, 1] = np.maximum(pos[:, 1], 0.97 * d)  # touch the floor row
     pi, pj = all_pairs(32, 8)
     hist = empty_history(len(pi))
-    frc, ev = evaluate(pos, top, pi, pj, hist, params)
-    ref, ref_top = naive_forces(pos, y_top, top[T_X], params[P_X_FLOOR], d, config.particles.k_load, 8)
+    frc, ev = evaluate(pos, top, pi, pj, hist, prm)
+    ref, ref_top = naive_forces(pos, y_top, top[0]["x"], prm.x_floor, d, config.particles.k_load, 8)
     assert np.count_nonzero(np.abs(ref).sum(axis=1)) > 20
     np.testing.assert_allclose(frc, ref, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose([ev[E_FX], ev[E_FY]], ref_top, rtol=1e-10, atol=1e-12)
-    assert ev[E_FY] > 0
+    np.testing.assert_allclose([ev["fx"], ev["fy"]], ref_top, rtol=1e-10, atol=1e-12)
+    assert ev["fy"] > 0
 
 
-def test_newton_third_law_closes_with_the_walls():
+@pytest.mark.parametrize("parts", [1, 3])
+def test_newton_third_law_closes_with_the_walls(parts):
+    """The solver's own evaluation, on sub-lists of one packing: free-free entries sum to
+    zero, the block's reaction is minus its entries' push on the disks, and the whole list
+    is the sum of its parts."""
     rng = np.random.default_rng(5)
     config = RunConfig.model_validate({"scene": {"width": 6, "rows": 3, "cols": 6}})
+    prm = make_params(config)._replace(parts=parts)
     d = config.particles.diameter
     pos = random_packing(rng, 18, 6, 3, d)
-    y_top = pos[:, 1].max() + 0.98 * d
-    ref, ref_top = naive_forces(pos, y_top, 0.0, 0.0, d, config.particles.k_load, 6)
-    # the floor pushes up: free-disk forces + top reaction + floor reaction sum to zero
-    floor, _ = naive_forces(pos, 1e9, 0.0, 0.0, d, config.particles.k_load, 6)
-    no_floor, _ = naive_forces(pos + [0, 1e3], 1e9, 0.0, 0.0, d, config.particles.k_load, 6)
-    floor_reaction = -(floor - no_floor).sum(axis=0)
-    np.testing.assert_allclose(ref.sum(axis=0) + ref_top + floor_reaction, 0.0, atol=1e-9)
+    pos[:, 1] = np.maximum(pos[:, 1], 0.97 * d)
+    top = top_record(pos[:, 1].max() + 0.95 * d)
+    pi, pj = all_pairs(18, 6)
+    kinds = {"free": pj < 18, "floor": (pj >= 18) & (pj < 24), "top": pj >= 24}
+    total = {}
+    for kind, keep in kinds.items():
+        frc, ev = evaluate(pos, top, pi[keep], pj[keep], empty_history(keep.sum()), prm)
+        total[kind] = (frc.sum(axis=0), np.array([ev["fx"], ev["fy"]]), ev["active"])
+        assert ev["active"] >= 3, kind
+    scale = 1e-12 * config.particles.k_load * d
+    np.testing.assert_allclose(total["free"][0], 0.0, atol=scale)
+    np.testing.assert_array_equal(total["free"][1], 0.0)
+    np.testing.assert_array_equal(total["floor"][1], 0.0)
+    np.testing.assert_allclose(total["top"][0], -total["top"][1], atol=scale)
+    assert total["floor"][0][1] > 0 and total["top"][0][1] < 0  # floor pushes up, block down
+    frc, ev = evaluate(pos, top, pi, pj, empty_history(len(pi)), prm)
+    np.testing.assert_allclose(
+        frc.sum(axis=0) + [ev["fx"], ev["fy"]], total["floor"][0], atol=scale
+    )
+    assert ev["active"] == sum(t[2] for t in total.values())
+
+
+def test_a_pair_pushes_both_disks_equally_and_oppositely():
+    config = RunConfig.model_validate({"scene": {"width": 8, "rows": 1, "cols": 2}})
+    d = config.particles.diameter
+    pos = np.array([[2.0, 3.0], [2.9, 3.4]]) * d
+    pi, pj = np.array([0], dtype=np.int32), np.array([1], dtype=np.int32)
+    frc, ev = evaluate(pos, top_record(10 * d), pi, pj, empty_history(1), make_params(config))
+    np.testing.assert_array_equal(frc[0], -frc[1])
+    overlap = d - np.hypot(0.9 * d, 0.4 * d)
+    assert np.hypot(*frc[1]) == pytest.approx(config.particles.k_load * overlap, rel=1e-12)
+    assert ev["active"] == 1 and ev["overlaps"] == 1 and ev["max_overlap"] == pytest.approx(overlap)
 
 
 @pytest.mark.parametrize("seed", [3, 4])
@@ -80,20 +128,18 @@ def test_parts_count_contacts_as_one_part_does(seed):
     d = config.particles.diameter
     pos = random_packing(rng, 32, 8, 4, d)
     pos[:, 0] = np.mod(pos[:, 0], 8 * d)
-    top = np.zeros(8)
-    top[T_Y] = pos[:, 1].max() + 0.9 * d
+    top = top_record(pos[:, 1].max() + 0.9 * d)
     pi, pj = all_pairs(32, 8)
     reports = []
     for parts in (1, 2, 3, 32):
-        params = make_params(config)
-        params[P_PARTS] = parts
-        frc, ev = evaluate(pos, top, pi, pj, empty_history(len(pi)), params)
+        prm = make_params(config)._replace(parts=parts)
+        frc, ev = evaluate(pos, top, pi, pj, empty_history(len(pi)), prm)
         reports.append((frc.copy(), ev.copy()))
     frc1, ev1 = reports[0]
-    assert ev1[E_ACTIVE] > 10
+    assert ev1["active"] > 10
     for frc, ev in reports[1:]:
         np.testing.assert_allclose(frc, frc1, rtol=1e-12, atol=1e-9 * np.abs(frc1).max())
-        for slot in (E_ACTIVE, E_OVERLAPS, E_MULTI, E_MULTI_OVERLAP):
+        for slot in ("active", "overlaps", "multi", "multi_overlap"):
             assert ev[slot] == ev1[slot]
 
 
@@ -104,12 +150,9 @@ def test_a_multi_contact_across_parts_is_found(chain, multi):
     config = RunConfig.model_validate({"scene": {"width": 8, "rows": 1, "cols": 3}})
     d = config.particles.diameter
     pos = np.array([[2.0, 3.0], [2.98, 3.0], [3.96 if chain == 3 else 5.5, 3.0]]) * d
-    top = np.zeros(8)
-    top[T_Y] = 10 * d
     pi, pj = all_pairs(3, 8)
-    params = make_params(config)
-    params[P_PARTS] = 3
-    frc, ev = evaluate(pos, top, pi, pj, empty_history(len(pi)), params)
-    assert ev[E_ACTIVE] == chain - 1
-    assert ev[E_MULTI] == multi and ev[E_MULTI_OVERLAP] == multi
+    prm = make_params(config)._replace(parts=3)
+    frc, ev = evaluate(pos, top_record(10 * d), pi, pj, empty_history(len(pi)), prm)
+    assert ev["active"] == chain - 1
+    assert ev["multi"] == multi and ev["multi_overlap"] == multi
     np.testing.assert_allclose(frc.sum(axis=0), 0.0, atol=1e-12 * np.abs(frc).max())

@@ -1,11 +1,12 @@
 """Free-flight contact times: exact for straight lines, a true lower bound under gravity."""
+
 import math
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from solver.freeflight import linear_contact_time, safe_contact_time
+from snoflo.solver.freeflight import linear_contact_time, safe_contact_time
 
 D = 1e-3
 
@@ -25,8 +26,13 @@ def test_linear_contact_time_is_the_root():
 
 
 @settings(max_examples=200, deadline=None)
-@given(angle=st.floats(0, 2 * math.pi), gap=st.floats(1e-6, 1e-3),
-       wx=st.floats(-5, 5), wy=st.floats(-2, 2), g=st.sampled_from([-9.81, 9.81, -1000.0]))
+@given(
+    angle=st.floats(0, 2 * math.pi),
+    gap=st.floats(1e-6, 1e-3),
+    wx=st.floats(-5, 5),
+    wy=st.floats(-2, 2),
+    g=st.sampled_from([-9.81, 9.81, -1000.0]),
+)
 def test_gravity_bound_never_passes_first_touch(angle, gap, wx, wy, g):
     r = D + gap
     rx, ry = r * math.cos(angle), r * math.sin(angle)

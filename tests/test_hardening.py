@@ -1,20 +1,22 @@
 """Hostile input through the API: every request gets a 4xx that names its cause, never a 500."""
+
 import json
 import logging
 import threading
 
 import pytest
 from fastapi.testclient import TestClient
-from hypothesis import HealthCheck, given, settings as hyp_settings
+from hypothesis import HealthCheck, given
+from hypothesis import settings as hyp_settings
 from hypothesis import strategies as st
 
-from service.api.main import create_app
-from service.registry import QueueFull, Registry
-from service.settings import Settings
-from service.worker import Worker
-from solver.config import RunConfig
-from solver.failures import SolverFailure
-from solver.run import Simulation
+from snoflo.service.api.main import create_app
+from snoflo.service.registry import QueueFull, Registry
+from snoflo.service.settings import Settings
+from snoflo.service.worker import Worker
+from snoflo.solver.config import RunConfig
+from snoflo.solver.failures import SolverFailure
+from snoflo.solver.run import Simulation
 
 SHORT = {"run": {"duration": 0.01, "interval": 0.005}}
 #: literal JSON number tokens Python's parser turns into NaN or infinities
@@ -23,8 +25,10 @@ NON_FINITE = ("NaN", "Infinity", "-Infinity", "1e309", "-1e309")
 
 def strict_json(text: str):
     """Parse as standard JSON: NaN and Infinity literals are errors."""
+
     def refuse(token):
         raise ValueError(f"non-standard JSON token {token}")
+
     return json.loads(text, parse_constant=refuse)
 
 
@@ -40,8 +44,9 @@ def numeric_fields() -> list[tuple[str, str]]:
 
 @pytest.fixture
 def settings(tmp_path):
-    return Settings(data_dir=tmp_path, max_queued=5, max_request_bytes=20_000,
-                    heartbeat_seconds=0.05)
+    return Settings(
+        data_dir=tmp_path, max_queued=5, max_request_bytes=20_000, heartbeat_seconds=0.05
+    )
 
 
 @pytest.fixture
@@ -51,8 +56,11 @@ def client(settings):
 
 
 def post_raw(client, path: str, text: str):
-    return client.post(path, content=text.encode("utf-8", "surrogatepass"),
-                       headers={"content-type": "application/json"})
+    return client.post(
+        path,
+        content=text.encode("utf-8", "surrogatepass"),
+        headers={"content-type": "application/json"},
+    )
 
 
 def test_every_numeric_field_is_counted():
@@ -67,7 +75,7 @@ def test_non_finite_numbers_give_422_naming_the_field(client, token):
         bodies = {
             "/runs": f'{{"{section}": {{"{name}": {token}}}}}',
             "/sweeps": f'{{"base": {{"{section}": {{"{name}": {token}}}}}, '
-                       f'"vary": {{"drive.overburden": [2000]}}}}',
+            f'"vary": {{"drive.overburden": [2000]}}}}',
         }
         for path, text in bodies.items():
             r = post_raw(client, path, text)
@@ -79,7 +87,10 @@ def test_non_finite_numbers_give_422_naming_the_field(client, token):
             assert hit[0]["input"] in ("NaN", "Infinity", "-Infinity")
         r = post_raw(client, "/sweeps", f'{{"vary": {{"{section}.{name}": [{token}]}}}}')
         assert r.status_code == 422 and strict_json(r.text)["detail"][0]["loc"][:3] == [
-            "body", "vary", f"{section}.{name}"]
+            "body",
+            "vary",
+            f"{section}.{name}",
+        ]
     r = post_raw(client, f"/runs/{rid}/resume", f'{{"duration": {token}}}')
     assert r.status_code == 422 and strict_json(r.text)["detail"][0]["loc"] == ["body", "duration"]
 
@@ -101,20 +112,27 @@ def test_a_chunked_body_over_the_limit_gets_413(client):
         for _ in range(30):
             yield b"x" * 1000
         yield b'"}'
+
     r = client.post("/runs", content=chunks(), headers={"content-type": "application/json"})
     assert r.status_code == 413 and "exceeds 20000 bytes" in r.json()["detail"]
-    small = client.post("/runs", content=iter([json.dumps(SHORT).encode()]),
-                        headers={"content-type": "application/json"})
+    small = client.post(
+        "/runs",
+        content=iter([json.dumps(SHORT).encode()]),
+        headers={"content-type": "application/json"},
+    )
     assert small.status_code == 201
 
 
-@pytest.mark.parametrize("section, field, value, message", [
-    ("run", "profile_bin", 1e-12, "1.6e+13 profile bins"),
-    ("run", "profile_bin", 1e-7, "1.6e+08 profile bins"),
-    ("run", "profile_bin", 5e-324, "inf profile bins"),
-    ("drive", "overburden", 5e-324, "top-block mass m_top = P W d^2 / g = 0 kg"),
-    ("drive", "gravity", 5e-324, "top-block mass"),
-])
+@pytest.mark.parametrize(
+    "section, field, value, message",
+    [
+        ("run", "profile_bin", 1e-12, "1.6e+13 profile bins"),
+        ("run", "profile_bin", 1e-7, "1.6e+08 profile bins"),
+        ("run", "profile_bin", 5e-324, "inf profile bins"),
+        ("drive", "overburden", 5e-324, "top-block mass m_top = P W d^2 / g = 0 kg"),
+        ("drive", "gravity", 5e-324, "top-block mass"),
+    ],
+)
 def test_configs_a_worker_cannot_build_are_refused(client, section, field, value, message):
     r = client.post("/runs", json={section: {field: value}})
     assert r.status_code == 422 and message in r.text, r.text
@@ -122,30 +140,46 @@ def test_configs_a_worker_cannot_build_are_refused(client, section, field, value
 
 def test_memory_beyond_a_run_is_refused_with_the_figure():
     # 1000 rows: 16 016 profile bins up to the ceiling, kept for each of 10^4 intervals
-    data = {"scene": {"width": 10, "rows": 1000, "cols": 10}, "run": {"duration": 1.0, "interval": 1e-4}}
+    data = {
+        "scene": {"width": 10, "rows": 1000, "cols": 10},
+        "run": {"duration": 1.0, "interval": 1e-4},
+    }
     expected = (16016 * (40 + 64 * 10_000) + 900 * 10_000 + 64 * 20 + 3000 * 10_000) / 2**30
     with pytest.raises(ValueError, match=f"needs about {expected:.3g} GiB of memory"):
         RunConfig.model_validate(data)
 
 
 EXTREMES = {
-    "scene.width": [3, 4, 50], "scene.rows": [1, 3, 10], "scene.cols": [1, 3],
+    "scene.width": [3, 4, 50],
+    "scene.rows": [1, 3, 10],
+    "scene.cols": [1, 3],
     "scene.jitter": [0.0, 0.05],
-    "particles.diameter": [1e-9, 0.001, 1.0], "particles.mass": [1e-18, 5e-7, 1e3],
-    "particles.k_load": [1e-6, 45000.0, 1e12], "particles.restitution": [0.01, 0.7, 1.0],
-    "drive.shear_speed": [0.0, 5.0, 1e4], "drive.overburden": [1e-300, 2000.0, 1e10],
-    "drive.gravity": [1e-300, 9.81, 1e4], "drive.gravity_on_disks": [False, True],
-    "numerics.dt": [1e-300, 1e-9, 1e-7, 1e-3], "numerics.integrator": ["verlet", "snoflo1988"],
-    "numerics.contact_law": ["walton_braun", "snoflo1988"], "numerics.check_stability": [True, False],
-    "numerics.neighbour_search": ["all_pairs", "cell_list"], "numerics.skin": [1e-9, 0.45],
-    "numerics.overlap_limit": [1e-9, 0.5], "numerics.max_flow_depth": [1.0000001, 1e6],
-    "run.profile_bin": [1e-300, 1e-6, 10.0], "run.profile_every": [1e-300, 1.0],
-    "run.duration": [1e-300, 1e-6, 1e4], "run.interval": [1e-300, 1e-6],
+    "particles.diameter": [1e-9, 0.001, 1.0],
+    "particles.mass": [1e-18, 5e-7, 1e3],
+    "particles.k_load": [1e-6, 45000.0, 1e12],
+    "particles.restitution": [0.01, 0.7, 1.0],
+    "drive.shear_speed": [0.0, 5.0, 1e4],
+    "drive.overburden": [1e-300, 2000.0, 1e10],
+    "drive.gravity": [1e-300, 9.81, 1e4],
+    "drive.gravity_on_disks": [False, True],
+    "numerics.dt": [1e-300, 1e-9, 1e-7, 1e-3],
+    "numerics.integrator": ["verlet", "snoflo1988"],
+    "numerics.contact_law": ["walton_braun", "snoflo1988"],
+    "numerics.check_stability": [True, False],
+    "numerics.neighbour_search": ["all_pairs", "cell_list"],
+    "numerics.skin": [1e-9, 0.45],
+    "numerics.overlap_limit": [1e-9, 0.5],
+    "numerics.max_flow_depth": [1.0000001, 1e6],
+    "run.profile_bin": [1e-300, 1e-6, 10.0],
+    "run.profile_every": [1e-300, 1.0],
+    "run.duration": [1e-300, 1e-6, 1e4],
+    "run.interval": [1e-300, 1e-6],
 }
 
 
-@hyp_settings(max_examples=150, deadline=None, derandomize=True,
-              suppress_health_check=[HealthCheck.too_slow])
+@hyp_settings(
+    max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(st.fixed_dictionaries({}, optional={k: st.sampled_from(v) for k, v in EXTREMES.items()}))
 def test_every_config_that_validates_can_be_built_and_stepped(choice):
     data: dict = {}
@@ -163,8 +197,10 @@ def test_every_config_that_validates_can_be_built_and_stepped(choice):
         pass  # the run left the model's validity and says so: fine
 
 
-def test_a_crashed_run_reports_one_line_and_logs_the_traceback(client, settings, monkeypatch, caplog):
-    import service.executor as executor
+def test_a_crashed_run_reports_one_line_and_logs_the_traceback(
+    client, settings, monkeypatch, caplog
+):
+    import snoflo.service.executor as executor
 
     def broken(config, run_dir, progress=None):
         raise OSError(f"[Errno 28] No space left on device: '{run_dir}/results.h5'")
@@ -181,8 +217,9 @@ def test_a_crashed_run_reports_one_line_and_logs_the_traceback(client, settings,
 
 
 def test_a_solver_failure_reports_its_cause_and_figure_in_one_line(client, settings):
-    rid = client.post("/runs", json={"drive": {"overburden": 0.01},
-                                     "run": {"duration": 0.02, "interval": 0.005}}).json()["id"]
+    rid = client.post(
+        "/runs", json={"drive": {"overburden": 0.01}, "run": {"duration": 0.02, "interval": 0.005}}
+    ).json()["id"]
     Worker(Registry(settings.data_dir), settings).run(burst=True)
     error = client.get(f"/runs/{rid}").json()["error"]
     assert error.startswith("top block flew off: y_top = ") and "\n" not in error
@@ -202,13 +239,19 @@ def test_total_cost_admission(tmp_path):
         err = long.json()["detail"][0]
         assert err["msg"].startswith("estimated wall time ") and "1e+10 steps" in err["msg"]
         assert err["estimate"]["wall_seconds"] > 1e7
-        frames = c.post("/runs", json={"scene": scene, "run": {"duration": 1.0, "interval": 0.5,
-                                                               "snapshot_every": 1e-6}})
+        frames = c.post(
+            "/runs",
+            json={
+                "scene": scene,
+                "run": {"duration": 1.0, "interval": 0.5, "snapshot_every": 1e-6},
+            },
+        )
         assert frames.status_code == 422, frames.text
         err = frames.json()["detail"][0]
         assert err["msg"].startswith("estimated output 4.79e+12 bytes")
         assert err["estimate"]["output_bytes_by_file"]["snapshots"] == pytest.approx(
-            (1e6 + 1) * 99856 * 48, rel=1e-3)
+            (1e6 + 1) * 99856 * 48, rel=1e-3
+        )
         sweep = c.post("/sweeps", json={"base": SHORT, "vary": {"run.seed": [1, 2, 3]}})
         assert sweep.status_code == 201
         assert sweep.json()["estimate"]["wall_seconds"] == pytest.approx(3 * est["wall_seconds"])
@@ -217,7 +260,10 @@ def test_total_cost_admission(tmp_path):
 def test_a_known_config_is_found_while_the_queue_is_full(client):
     first = client.post("/runs", json=SHORT).json()["id"]
     for seed in range(1, 5):
-        assert client.post("/runs", json={**SHORT, "run": {**SHORT["run"], "seed": seed}}).status_code == 201
+        assert (
+            client.post("/runs", json={**SHORT, "run": {**SHORT["run"], "seed": seed}}).status_code
+            == 201
+        )
     new = client.post("/runs", json={**SHORT, "run": {**SHORT["run"], "seed": 9}})
     assert new.status_code == 429 and "queue full: 5 queued" in new.text
     again = client.post("/runs", json=SHORT)
@@ -259,9 +305,18 @@ def test_the_queue_cap_holds_under_concurrent_submits(tmp_path):
 @pytest.mark.parametrize("scheme", ["Bearer", "bearer", "BEARER"])
 def test_the_bearer_scheme_is_case_insensitive(settings, scheme):
     with TestClient(create_app(settings.model_copy(update={"token": "s3cret"}))) as c:
-        assert c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cret"}).status_code == 201
-        assert c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cre"}).status_code == 401
-        assert c.post("/runs", json=SHORT, headers={"Authorization": "Basic s3cret"}).status_code == 401
+        assert (
+            c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cret"}).status_code
+            == 201
+        )
+        assert (
+            c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cre"}).status_code
+            == 401
+        )
+        assert (
+            c.post("/runs", json=SHORT, headers={"Authorization": "Basic s3cret"}).status_code
+            == 401
+        )
 
 
 def test_a_stored_config_that_no_longer_validates_fails_its_run_not_the_worker(settings):

@@ -1,5 +1,6 @@
 """Partitioned force evaluation: the same bits on any thread count, a resume equal to the
 uninterrupted run, and only rounding-level differences from one partition."""
+
 import json
 import os
 import subprocess
@@ -8,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import thesis
-from solver import RunConfig, Simulation
+
+from snoflo.solver import RunConfig, Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 #: 3 partitions over a 40-disk cell with a shear flow: spills cross both boundaries
@@ -18,14 +19,18 @@ SCENE = {"width": 10, "rows": 4, "cols": 10, "jitter": 0.02}
 
 
 def partitioned(parts):
-    return thesis(scene=SCENE, drive={"overburden": 15000}, numerics={"partitions": parts},
-                  run={"duration": 0.004, "interval": 0.004, "checkpoint_every": 0.002})
+    return thesis(
+        scene=SCENE,
+        drive={"overburden": 15000},
+        numerics={"partitions": parts},
+        run={"duration": 0.004, "interval": 0.004, "checkpoint_every": 0.002},
+    )
 
 
 THREAD_RUN = """
 import json, sys
 import numba
-from solver import RunConfig, Simulation
+from snoflo.solver import RunConfig, Simulation
 config = RunConfig.model_validate_json(sys.argv[1])
 sim = Simulation(config)
 sim.run()
@@ -37,8 +42,14 @@ print(json.dumps({"threads": numba.get_num_threads(),
 
 def run_on_threads(config, threads):
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
-    done = subprocess.run([sys.executable, "-c", THREAD_RUN, config.model_dump_json()], env=env,
-                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-c", THREAD_RUN, config.model_dump_json()],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     return json.loads(done.stdout)
 
@@ -65,7 +76,7 @@ def test_partitioned_resume_equals_the_uninterrupted_run():
     assert got["measurements"] == want["measurements"]
     for name, profile in want["profiles"].items():
         assert np.array_equal(got["profiles"][name], profile, equal_nan=True), name
-    for name, a, b in zip(whole.state._fields, whole.state, resumed.state):
+    for name, a, b in zip(whole.state._fields, whole.state, resumed.state, strict=True):
         assert np.array_equal(a, b), name
 
 
@@ -73,7 +84,7 @@ def test_partitions_change_only_the_rounding():
     one, three = Simulation(partitioned(1)), Simulation(partitioned(3))
     for sim in (one, three):
         sim.advance_to(2e-5)  # 200 steps: too short for rounding differences to grow
-    assert one.state.counters[0] == three.state.counters[0] == 200
+    assert one.state.counters[0]["steps"] == three.state.counters[0]["steps"] == 200
     d = one.config.particles.diameter
     np.testing.assert_allclose(three.state.pos, one.state.pos, rtol=0, atol=1e-12 * d)
     np.testing.assert_allclose(three.state.vel, one.state.vel, rtol=1e-9, atol=1e-12)

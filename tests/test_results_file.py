@@ -1,4 +1,5 @@
 """The appendable results file: rows in place, a committed counter, crash safety."""
+
 import random
 import signal
 import subprocess
@@ -9,8 +10,8 @@ import h5py
 import numpy as np
 import pytest
 
-from solver.measure import MEASUREMENTS, PROFILES
-from storage.results import INTERVAL_COLUMNS, ResultsFile, read_results
+from snoflo.solver.outputs import PROFILES
+from snoflo.storage.results import INTERVAL_COLUMNS, ResultsFile, read_results
 
 BINS = 7
 Y_D = (np.arange(BINS) + 0.5) * 0.25
@@ -28,8 +29,14 @@ def profile(k: int) -> dict:
 
 
 def meta(status="running", config_hash="h"):
-    return {"config": {"run": {"warmup_intervals": 0}}, "config_hash": config_hash,
-            "version": "test", "status": status, "error": "", "wall_time": 0.0}
+    return {
+        "config": {"run": {"warmup_intervals": 0}},
+        "config_hash": config_hash,
+        "version": "test",
+        "status": status,
+        "error": "",
+        "wall_time": 0.0,
+    }
 
 
 def test_appends_count_rows_and_keep_the_file_layout(tmp_path):
@@ -56,10 +63,14 @@ def test_reopening_trims_or_completes_rows_to_the_checkpoint(tmp_path):
     for k in range(6):
         res.append(row(k), profile(k), wall_time=k)
     # a checkpoint older than the file's rows (newest one damaged): the extra rows are uncounted
-    ResultsFile(tmp_path, meta(), 10, Y_D, [row(k) for k in range(4)], [profile(k) for k in range(4)])
+    ResultsFile(
+        tmp_path, meta(), 10, Y_D, [row(k) for k in range(4)], [profile(k) for k in range(4)]
+    )
     assert len(read_results(tmp_path)["intervals"]) == 4
     # a checkpoint ahead of the file (killed between the two writes): the missing rows are added
-    ResultsFile(tmp_path, meta(), 10, Y_D, [row(k) for k in range(8)], [profile(k) for k in range(8)])
+    ResultsFile(
+        tmp_path, meta(), 10, Y_D, [row(k) for k in range(8)], [profile(k) for k in range(8)]
+    )
     got = read_results(tmp_path)
     assert [r["steps"] for r in got["intervals"]] == [1000 * k for k in range(8)]
     # another config or another capacity: made anew from the record
@@ -80,14 +91,18 @@ WRITER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_a_writer_killed_mid_append_leaves_every_committed_row(tmp_path):
     rng = random.Random(20261215)
     tests = str(__import__("pathlib").Path(__file__).parent)
     for trial in range(12):
         run_dir = tmp_path / f"t{trial}"
         run_dir.mkdir()
-        proc = subprocess.Popen([sys.executable, "-c", WRITER.format(tests=tests, dir=str(run_dir))],
-                                stdout=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, "-c", WRITER.format(tests=tests, dir=str(run_dir))],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
         wanted = rng.randint(1, 300)
         acknowledged = 0
         for line in proc.stdout:
@@ -101,8 +116,9 @@ def test_a_writer_killed_mid_append_leaves_every_committed_row(tmp_path):
         n = len(got["intervals"])
         assert n >= acknowledged, (trial, n, acknowledged)
         assert got["intervals"] == [row(k) for k in range(n)]
-        np.testing.assert_array_equal(got["profiles"]["mean_vx"],
-                                      np.array([profile(k)["mean_vx"] for k in range(n)]))
+        np.testing.assert_array_equal(
+            got["profiles"]["mean_vx"], np.array([profile(k)["mean_vx"] for k in range(n)])
+        )
 
 
 @pytest.mark.parametrize("status", ["completed", "failed"])

@@ -1,26 +1,30 @@
 """Hardening against a real `snoflo serve` on 127.0.0.1: lost supervisors, stalled clients,
 chunked bodies, and every accepted run ending with a status and a cause."""
+
 import http.client
 import json
-import os
 import signal
 import socket
 import time
 
 import pytest
-
-from service.supervisor import pid_alive
 from test_service_e2e import Server, assert_same, config, undisturbed
+
+from snoflo.service.supervisor import pid_alive
 
 
 @pytest.fixture
 def server(tmp_path):
-    s = Server(tmp_path / "data", workers=1,
-               env={"SNOFLO_HEADER_TIMEOUT_SECONDS": "1", "SNOFLO_MAX_REQUEST_BYTES": "20000"})
+    s = Server(
+        tmp_path / "data",
+        workers=1,
+        env={"SNOFLO_HEADER_TIMEOUT_SECONDS": "1", "SNOFLO_MAX_REQUEST_BYTES": "20000"},
+    )
     yield s
     s.stop()
 
 
+@pytest.mark.slow
 def test_workers_die_with_a_killed_server_and_a_restart_runs_as_many_as_asked(tmp_path):
     data = tmp_path / "data"
     first = Server(data, workers=1)
@@ -88,14 +92,22 @@ def test_stalled_headers_are_cut_off_and_do_not_block_others(server):
 def test_chunked_oversize_is_413_and_bad_numbers_keep_the_connection(server):
     conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=10)
     pad = (b"x" * 1000 for _ in range(30))
-    conn.request("POST", "/runs", body=iter([b'{"pad": "', *pad, b'"}']), encode_chunked=True,
-                 headers={"Content-Type": "application/json", "Transfer-Encoding": "chunked"})
+    conn.request(
+        "POST",
+        "/runs",
+        body=iter([b'{"pad": "', *pad, b'"}']),
+        encode_chunked=True,
+        headers={"Content-Type": "application/json", "Transfer-Encoding": "chunked"},
+    )
     r = conn.getresponse()
     assert r.status == 413 and b"exceeds 20000 bytes" in r.read()
     conn.close()
     conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=10)
-    for body in (b'{"drive": {"overburden": NaN}}', b'{"run": {"duration": 1e309}}',
-                 b'{"numerics": {"integrator": "\\ud800"}}'):
+    for body in (
+        b'{"drive": {"overburden": NaN}}',
+        b'{"run": {"duration": 1e309}}',
+        b'{"numerics": {"integrator": "\\ud800"}}',
+    ):
         conn.request("POST", "/runs", body=body, headers={"Content-Type": "application/json"})
         r = conn.getresponse()
         assert r.status == 422, r.read()
@@ -110,19 +122,31 @@ def test_chunked_oversize_is_413_and_bad_numbers_keep_the_connection(server):
 def test_every_accepted_run_ends_completed_or_with_its_cause(server):
     bodies = [
         {"run": {"duration": 0.01, "interval": 0.005, "profile_bin": 0.001}},
-        {"drive": {"overburden": 1e-300}, "numerics": {"check_stability": False},
-         "run": {"duration": 0.01, "interval": 0.01}},
+        {
+            "drive": {"overburden": 1e-300},
+            "numerics": {"check_stability": False},
+            "run": {"duration": 0.01, "interval": 0.01},
+        },
         {"drive": {"overburden": 1e10}, "run": {"duration": 0.001, "interval": 0.001}},
-        {"numerics": {"dt": 1e-5, "check_stability": False}, "run": {"duration": 0.01, "interval": 0.01}},
-        {"particles": {"restitution": 1.0}, "run": {"duration": 0.01, "interval": 0.01, "profile_every": 1e-300}},
+        {
+            "numerics": {"dt": 1e-5, "check_stability": False},
+            "run": {"duration": 0.01, "interval": 0.01},
+        },
+        {
+            "particles": {"restitution": 1.0},
+            "run": {"duration": 0.01, "interval": 0.01, "profile_every": 1e-300},
+        },
         {"drive": {"shear_speed": 1e4}, "run": {"duration": 0.001, "interval": 0.001}},
     ]
     ids = []
     for body in bodies:
         ids.append(server.client.post("/runs", body)["id"])
-    for rid, body in zip(ids, bodies):
+    for rid, body in zip(ids, bodies, strict=True):
         run = server.wait(rid, timeout=120)
         assert run["status"] in ("completed", "failed"), (body, run)
         if run["status"] == "failed":
-            assert run["error"] and "\n" not in run["error"] and not run["error"].startswith(
-                "internal error"), (body, run["error"])
+            assert (
+                run["error"]
+                and "\n" not in run["error"]
+                and not run["error"].startswith("internal error")
+            ), (body, run["error"])

@@ -1,5 +1,6 @@
 """End to end: a real `snoflo serve` on 127.0.0.1 with real worker processes — local ones,
 and again with the Dask executor on a real distributed.LocalCluster (two worker processes)."""
+
 import json
 import os
 import signal
@@ -10,12 +11,12 @@ import time
 import numpy as np
 import pytest
 
-from service.client import ApiError, Client
-from service.server import free_port
-from solver import RunConfig
-from storage.checkpoint import load_latest
-from storage.results import read_results
-from storage.runner import run_to_directory
+from snoflo.service.client import ApiError, Client
+from snoflo.service.server import free_port
+from snoflo.solver import RunConfig
+from snoflo.storage.checkpoint import load_latest
+from snoflo.storage.results import read_results
+from snoflo.storage.runner import run_to_directory
 
 
 class Server:
@@ -24,12 +25,29 @@ class Server:
     def __init__(self, data_dir, workers=2, scheduler=None, env=None):
         self.data_dir = data_dir
         self.port = free_port()
-        env = {**os.environ, "SNOFLO_LEASE_SECONDS": "2", "SNOFLO_HEARTBEAT_SECONDS": "0.2",
-               **(env or {})}
+        env = {
+            **os.environ,
+            "SNOFLO_LEASE_SECONDS": "2",
+            "SNOFLO_HEARTBEAT_SECONDS": "0.2",
+            **(env or {}),
+        }
         extra = ["--executor", "dask", "--scheduler", scheduler] if scheduler else []
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "service.cli", "serve", "--port", str(self.port),
-             "--workers", str(workers), "--data", str(data_dir), *extra], env=env)
+            [
+                sys.executable,
+                "-m",
+                "snoflo.service.cli",
+                "serve",
+                "--port",
+                str(self.port),
+                "--workers",
+                str(workers),
+                "--data",
+                str(data_dir),
+                *extra,
+            ],
+            env=env,
+        )
         self.client = Client(f"http://127.0.0.1:{self.port}")
         deadline = time.time() + 60
         while True:
@@ -61,8 +79,13 @@ class Server:
 @pytest.fixture(scope="module")
 def dask_cluster():
     distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+    cluster = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        env={"NUMBA_NUM_THREADS": "1"},
+    )
     yield cluster
     cluster.close()
 
@@ -79,9 +102,12 @@ def server(request, tmp_path):
 
 
 def config(overburden=15000, duration=1.0):
-    return RunConfig.model_validate({"drive": {"overburden": overburden},
-                                     "run": {"duration": duration, "interval": duration / 4,
-                                             "checkpoint_every": 0.05}})
+    return RunConfig.model_validate(
+        {
+            "drive": {"overburden": overburden},
+            "run": {"duration": duration, "interval": duration / 4, "checkpoint_every": 0.05},
+        }
+    )
 
 
 def undisturbed(cfg, tmp_path, name):
@@ -109,6 +135,7 @@ def test_submit_completes_with_the_right_summary(server, tmp_path):
     assert err.value.status == 422 and err.value.detail[0]["loc"] == ["body", "numerics", "dt"]
 
 
+@pytest.mark.slow
 def test_sigkill_of_a_worker_mid_run_still_ends_bit_identical(server, tmp_path):
     cfg = config()
     rid = server.client.post("/runs", json.loads(cfg.model_dump_json()))["id"]
@@ -127,10 +154,13 @@ def test_sigkill_of_a_worker_mid_run_still_ends_bit_identical(server, tmp_path):
     # scheduler reruns the task on another worker under the same lease
     assert final["status"] == "completed"
     assert final["attempts"] == (2 if server.executor == "local" else 1)
-    print(f"{server.executor}: recovered and finished {time.time() - killed_at:.1f} s after the kill")
+    print(
+        f"{server.executor}: recovered and finished {time.time() - killed_at:.1f} s after the kill"
+    )
     assert_same(server.data_dir / "runs" / rid, undisturbed(cfg, tmp_path, "ref"))
 
 
+@pytest.mark.slow
 def test_restart_with_jobs_queued_and_running_loses_none(tmp_path):
     data = tmp_path / "data"
     first = Server(data)
@@ -148,11 +178,12 @@ def test_restart_with_jobs_queued_and_running_loses_none(tmp_path):
     finally:
         second.stop()
     assert [r["status"] for r in runs] == ["completed"] * 4
-    for rid, cfg, k in zip(ids, configs, range(4)):
+    for rid, cfg, k in zip(ids, configs, range(4), strict=True):
         if k in (0, 1):  # the two that were running when the server stopped
             assert_same(data / "runs" / rid, undisturbed(cfg, tmp_path, f"ref{k}"))
 
 
+@pytest.mark.slow
 def test_cancel_then_resume_completes(server, tmp_path):
     cfg = config(duration=2.0)
     rid = server.client.post("/runs", json.loads(cfg.model_dump_json()))["id"]
@@ -169,12 +200,16 @@ def test_cancel_then_resume_completes(server, tmp_path):
 
 
 def test_sweep_gives_its_table(server):
-    body = {"base": {"run": {"duration": 0.02, "interval": 0.01}},
-            "vary": {"drive.overburden": [2000, 15000, 40000]}}
+    body = {
+        "base": {"run": {"duration": 0.02, "interval": 0.01}},
+        "vary": {"drive.overburden": [2000, 15000, 40000]},
+    }
     sweep = server.client.post("/sweeps", body)
     for rid in sweep["runs"]:
         server.wait(rid)
     table = server.client.get(f"/sweeps/{sweep['id']}/table")
     assert [r["drive.overburden"] for r in table["rows"]] == [2000, 15000, 40000]
-    assert all(r["status"] == "completed" and len(r["stress_ratio"]["intervals"]) == 2
-               for r in table["rows"])
+    assert all(
+        r["status"] == "completed" and len(r["stress_ratio"]["intervals"]) == 2
+        for r in table["rows"]
+    )

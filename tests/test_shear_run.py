@@ -1,13 +1,13 @@
 """Sheared thesis-scene runs: energy balance, determinism, symmetry, search equivalence."""
+
 import copy
 
 import numpy as np
 import pytest
-
 from conftest import thesis
-from solver import Simulation, run_config
-from solver import run as run_module
-from solver.layout import P_X_FLOOR, T_X
+
+from snoflo.solver import Simulation, run_config
+from snoflo.solver import run as run_module
 
 
 def measurements(results):
@@ -25,7 +25,7 @@ def test_same_config_same_bits(short_thesis):
     a, b = Simulation(short_thesis), Simulation(short_thesis)
     for sim in (a, b):
         sim.advance_to(0.01)
-    for x, y in zip(a.state, b.state):
+    for x, y in zip(a.state, b.state, strict=True):
         assert np.array_equal(x, y)
 
 
@@ -35,7 +35,7 @@ def test_kernel_call_size_does_not_change_the_run(short_thesis, monkeypatch):
     monkeypatch.setattr(run_module, "EVENTS_PER_CALL", 997)
     chunked = Simulation(short_thesis)
     chunked.advance_to(0.005)
-    for x, y in zip(ref.state, chunked.state):
+    for x, y in zip(ref.state, chunked.state, strict=True):
         assert np.array_equal(x, y)
 
 
@@ -43,12 +43,16 @@ def test_kernel_call_size_does_not_change_the_run(short_thesis, monkeypatch):
 def test_all_pairs_and_cell_list_give_the_same_trajectory(scene):
     runs = {}
     for search in ("all_pairs", "cell_list"):
-        config = thesis(scene=scene, drive={"overburden": 15000},
-                        numerics={"neighbour_search": search}, run={"duration": 0.01, "interval": 0.01})
+        config = thesis(
+            scene=scene,
+            drive={"overburden": 15000},
+            numerics={"neighbour_search": search},
+            run={"duration": 0.01, "interval": 0.01},
+        )
         sim = Simulation(config)
         runs[search] = (sim.run().intervals[0]["measurements"], sim.state)
     (m_a, s_a), (m_c, s_c) = runs["all_pairs"], runs["cell_list"]
-    assert s_c.counters[3] > 10  # the list was rebuilt along the way
+    assert s_c.counters[0]["rebuilds"] > 10  # the list was rebuilt along the way
     assert np.array_equal(s_a.pos, s_c.pos) and np.array_equal(s_a.vel, s_c.vel)
     assert m_a == m_c
 
@@ -63,9 +67,8 @@ def test_shifting_every_x_leaves_measurements_unchanged():
     state = warm.state.copy()
     for xy in (state.pos, state.ref_pos):
         xy[:, 0] = np.mod(xy[:, 0] + shift, period)
-    state.top[T_X] = np.mod(state.top[T_X] + shift, period)
-    params = warm.params.copy()
-    params[P_X_FLOOR] = shift
+    state.top["x"] = np.mod(state.top["x"] + shift, period)
+    params = warm.params._replace(x_floor=shift)
     moved = Simulation(config, state=state, record=copy.deepcopy(warm.record), params=params)
     for sim in (moved, warm):
         sim.advance_to(2.2e-3)

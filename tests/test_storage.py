@@ -1,26 +1,34 @@
 """Checkpoints, crash safety and bit-exact resume of run directories."""
-import hashlib
+
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
-
 from conftest import thesis
-from solver import Simulation
-from solver.state import SolverState
-from storage import atomic as atomic_module
-from storage import checkpoint as ckpt_module
-from storage.checkpoint import CheckpointWarning, checkpoint_paths, load_latest, write_checkpoint
-from storage.results import read_results
-from storage.runner import RunDirectoryError, resume_directory, run_to_directory
+
+from snoflo.solver import Simulation
+from snoflo.solver.state import SolverState
+from snoflo.storage import atomic as atomic_module
+from snoflo.storage import checkpoint as ckpt_module
+from snoflo.storage.checkpoint import (
+    CheckpointWarning,
+    checkpoint_paths,
+    load_latest,
+    write_checkpoint,
+)
+from snoflo.storage.results import read_results
+from snoflo.storage.rundir import read_config
+from snoflo.storage.runner import RunDirectoryError, resume_directory, run_to_directory
 
 RUN = {"duration": 0.5, "interval": 0.1, "checkpoint_every": 0.01, "snapshot_every": 0.05}
 
@@ -79,8 +87,11 @@ def test_only_two_checkpoints_are_kept(reference):
 
 
 def _snoflo(*args):
-    return subprocess.Popen([sys.executable, "-m", "service.cli", *args, "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return subprocess.Popen(
+        [sys.executable, "-m", "snoflo.service.cli", *args, "--quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
 
 
 def _kill_after_first_checkpoint(proc, run_dir, rng):
@@ -131,7 +142,10 @@ def test_crash_inside_a_checkpoint_write_keeps_the_previous_one(tmp_path, monkey
     with pytest.raises(KeyboardInterrupt):
         run_to_directory(cfg, run_dir)
     monkeypatch.setattr(atomic_module.os, "replace", real_replace)
-    assert [p.name for _, p in checkpoint_paths(run_dir)] == ["ckpt-00000002.h5", "ckpt-00000001.h5"]
+    assert [p.name for _, p in checkpoint_paths(run_dir)] == [
+        "ckpt-00000002.h5",
+        "ckpt-00000001.h5",
+    ]
     assert not list(run_dir.glob(".ckpt-*.partial"))  # the writer removed its temporary file
     resume_directory(run_dir)
     ref = tmp_path / "ref"
@@ -176,8 +190,9 @@ def test_corrupt_newest_checkpoint_falls_back_and_ends_identical(reference, tmp_
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         resume_directory(run_dir)
-    assert any(issubclass(w.category, CheckpointWarning) and newest.name in str(w.message)
-               for w in caught)
+    assert any(
+        issubclass(w.category, CheckpointWarning) and newest.name in str(w.message) for w in caught
+    )
     assert_same_run(run_dir, reference)
 
 
@@ -190,26 +205,27 @@ def test_extending_a_finished_run_equals_the_longer_run(tmp_path):
     assert read_results(short)["meta"]["config"]["run"]["duration"] == 0.4
 
 
-def test_a_run_stored_before_partitions_and_int32_pair_ids_extends(tmp_path):
-    """A directory as version 0.1.0 wrote it: no numerics.partitions in config.json, int64
-    pair ids in the checkpoint. It still extends, and ends equal to an uninterrupted run."""
+#: run directories written by SNOFLO 0.1.x (checkpoint format 1, 0.2 s of a 0.1 s-interval run
+#: with checkpoints every 0.05 s); v0.1.0-modern as 0.1.0 wrote it: no numerics.partitions
+#: in config.json and int64 pair ids in the checkpoint
+FIXTURES = Path(__file__).parent / "data"
+
+
+@pytest.mark.parametrize("name", ["v0.1-modern", "v0.1-faithful", "v0.1.0-modern"])
+def test_a_run_directory_of_0_1_extends_bit_for_bit(name, tmp_path):
     old, ref = tmp_path / "old", tmp_path / "ref"
-    run_to_directory(config(duration=0.2), old)
-    stored = json.loads((old / "config.json").read_text())
-    del stored["config"]["numerics"]["partitions"]
-    (old / "config.json").write_text(json.dumps(stored))
-    ckpt = load_latest(old)
-    state = ckpt.state._replace(pair_i=ckpt.state.pair_i.astype(np.int64),
-                                pair_j=ckpt.state.pair_j.astype(np.int64))
-    # 0.1.0 hashed the config as stored, i.e. without the field
-    trajectory = {**stored["config"], "run": {**stored["config"]["run"]}}
-    del trajectory["run"]["duration"]
-    meta = {k: v for k, v in ckpt.meta.items() if k not in ("format", "seq", "time")}
-    meta["trajectory_hash"] = hashlib.sha256(json.dumps(trajectory, sort_keys=True).encode()).hexdigest()
-    write_checkpoint(old, state, ckpt.record, meta)
+    shutil.copytree(FIXTURES / name, old)
+    with h5py.File(checkpoint_paths(old)[0][1]) as f:
+        assert json.loads(f.attrs["meta"])["format"] == "snoflo-checkpoint-1"
     resume_directory(old, duration=0.4)
-    run_to_directory(config(duration=0.4), ref)
+    config = read_config(old)
+    assert config.run.duration == 0.4
+    run_to_directory(config, ref)
     assert_same_run(old, ref)
+    assert (
+        json.loads(h5py.File(checkpoint_paths(old)[0][1]).attrs["meta"])["format"]
+        == ckpt_module.FORMAT
+    )
 
 
 def test_a_directory_refuses_a_second_run_and_another_config(reference, tmp_path):
@@ -220,11 +236,13 @@ def test_a_directory_refuses_a_second_run_and_another_config(reference, tmp_path
 
 
 def test_partial_run_summary_shows_completed_intervals(tmp_path):
-    from service.cli import _render_summary
+    from snoflo.service.cli import _render_summary
+
     run_dir = tmp_path / "partial"
     cfg = config()
 
-    import storage.results as results
+    import snoflo.storage.results as results
+
     real = results.ResultsFile.append
     count = {"n": 0}
 
@@ -246,6 +264,7 @@ def test_partial_run_summary_shows_completed_intervals(tmp_path):
 
 def test_h5md_snapshots_open_in_mdanalysis(reference):
     import MDAnalysis as mda
+
     u = mda.Universe.empty(9, trajectory=False)
     u.load_new(str(reference / "trajectory.h5"), format="H5MD", convert_units=False)
     assert len(u.trajectory) == 11  # t = 0 and every 0.05 s to 0.5 s

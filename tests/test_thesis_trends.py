@@ -1,15 +1,20 @@
-"""The thesis's trends at 5000 d/s (SPEC section 5), beyond the intervals' scatter."""
+"""The thesis's trends at 5000 d/s (docs/model.md, "The thesis's campaign"), beyond the
+intervals' scatter."""
+
 import math
 
 from conftest import thesis
-from solver import run_config
-from solver.summary import mean_and_error
+
+from snoflo.solver import run_config
+from snoflo.solver.summary import mean_and_error
 
 
 def campaign(overburden):
     config = thesis(drive={"overburden": overburden}, run={"duration": 1.0, "interval": 0.25})
     rows = [r["measurements"] for r in run_config(config)]
-    return {k: mean_and_error([r[k] for r in rows]) for k in rows[0] if k not in ("t_start", "t_end")}
+    return {
+        k: mean_and_error([r[k] for r in rows]) for k in rows[0] if k not in ("t_start", "t_end")
+    }
 
 
 def separated(low, high, name):

@@ -1,4 +1,5 @@
 """From registry rows and configs to API bodies, and the admission checks of a config."""
+
 from __future__ import annotations
 
 import math
@@ -6,7 +7,8 @@ import math
 import numpy as np
 from fastapi import HTTPException, status
 
-from solver.config import RunConfig
+from snoflo.solver.config import RunConfig
+
 from ..registry import QueueFull
 from ..settings import Settings
 from .schemas import Estimate, RunPublic
@@ -33,17 +35,27 @@ CHECKPOINTS_KEPT = 2
 def run_public(row: dict) -> RunPublic:
     duration = row["duration"]
     progress = 1.0 if row["status"] == "completed" else min(row["sim_time"] / duration, 1.0)
-    return RunPublic(id=row["id"], status=row["status"], progress=progress,
-                     sim_time=row["sim_time"], duration=duration, steps_per_s=row["steps_per_s"],
-                     eta_s=row["eta_s"], attempts=row["attempts"], max_attempts=row["max_attempts"],
-                     error=row["error"], config_hash=row["config_hash"],
-                     created_at=row["created_at"], started_at=row["started_at"],
-                     finished_at=row["finished_at"])
+    return RunPublic(
+        id=row["id"],
+        status=row["status"],
+        progress=progress,
+        sim_time=row["sim_time"],
+        duration=duration,
+        steps_per_s=row["steps_per_s"],
+        eta_s=row["eta_s"],
+        attempts=row["attempts"],
+        max_attempts=row["max_attempts"],
+        error=row["error"],
+        config_hash=row["config_hash"],
+        created_at=row["created_at"],
+        started_at=row["started_at"],
+        finished_at=row["finished_at"],
+    )
 
 
 def seconds_per_step(n_free: int) -> float:
     """Expected wall time of one step of n_free disks on one core [s]."""
-    disks, ns = zip(*PARTICLE_STEP_NS)
+    disks, ns = zip(*PARTICLE_STEP_NS, strict=True)
     per_disk = np.interp(math.log10(max(n_free, 1)), np.log10(disks), ns)  # flat beyond the ends
     return STEP_FIXED_S + float(per_disk) * 1e-9 * n_free
 
@@ -53,24 +65,35 @@ def output_bytes(config: RunConfig) -> dict[str, float]:
     n, bins, disks = config.n_intervals, config.profile_bins, config.n_free
     profile_row = PROFILE_NAMES * 8 * bins
     results = FILE_OVERHEAD_BYTES + n * (RESULTS_BYTES_PER_ROW + profile_row)
-    checkpoint = (FILE_OVERHEAD_BYTES + CHECKPOINT_BYTES_PER_DISK * disks
-                  + 8 * PROFILE_SUMS_PER_BIN * bins + n * (RECORD_JSON_BYTES_PER_ROW + profile_row))
+    checkpoint = (
+        FILE_OVERHEAD_BYTES
+        + CHECKPOINT_BYTES_PER_DISK * disks
+        + 8 * PROFILE_SUMS_PER_BIN * bins
+        + n * (RECORD_JSON_BYTES_PER_ROW + profile_row)
+    )
     snapshots = 0.0
     if config.run.snapshot_every is not None:
         frames = math.floor(config.run.duration / config.run.snapshot_every) + 1
         snapshots = FILE_OVERHEAD_BYTES + frames * (SNAPSHOT_BYTES_PER_DISK * disks + 64)
-    return {"results": float(results), "checkpoints": float(CHECKPOINTS_KEPT * checkpoint),
-            "snapshots": float(snapshots)}
+    return {
+        "results": float(results),
+        "checkpoints": float(CHECKPOINTS_KEPT * checkpoint),
+        "snapshots": float(snapshots),
+    }
 
 
 def estimate(config: RunConfig) -> Estimate:
     """What a run will cost: steps, wall time on one core, memory, output."""
     out = output_bytes(config)
-    return Estimate(steps=config.expected_steps, t_c=config.contact_time,
-                    dt_over_tc=config.dt_over_tc,
-                    wall_seconds=config.expected_steps * seconds_per_step(config.n_free),
-                    memory_bytes=config.memory_bytes, output_bytes=sum(out.values()),
-                    output_bytes_by_file=out)
+    return Estimate(
+        steps=config.expected_steps,
+        t_c=config.contact_time,
+        dt_over_tc=config.dt_over_tc,
+        wall_seconds=config.expected_steps * seconds_per_step(config.n_free),
+        memory_bytes=config.memory_bytes,
+        output_bytes=sum(out.values()),
+        output_bytes_by_file=out,
+    )
 
 
 def total(estimates: list[Estimate]) -> Estimate:
@@ -79,16 +102,19 @@ def total(estimates: list[Estimate]) -> Estimate:
     for e in estimates:
         for k, v in e.output_bytes_by_file.items():
             by_file[k] = by_file.get(k, 0.0) + v
-    return Estimate(steps=sum(e.steps for e in estimates),
-                    t_c=min(e.t_c for e in estimates),
-                    dt_over_tc=max(e.dt_over_tc for e in estimates),
-                    wall_seconds=sum(e.wall_seconds for e in estimates),
-                    memory_bytes=max(e.memory_bytes for e in estimates),
-                    output_bytes=sum(e.output_bytes for e in estimates), output_bytes_by_file=by_file)
+    return Estimate(
+        steps=sum(e.steps for e in estimates),
+        t_c=min(e.t_c for e in estimates),
+        dt_over_tc=max(e.dt_over_tc for e in estimates),
+        wall_seconds=sum(e.wall_seconds for e in estimates),
+        memory_bytes=max(e.memory_bytes for e in estimates),
+        output_bytes=sum(e.output_bytes for e in estimates),
+        output_bytes_by_file=by_file,
+    )
 
 
 def _reject(loc: list, msg: str, cost: Estimate | None = None) -> HTTPException:
-    error = {"loc": ["body", *loc], "msg": msg, "type": "value_error.limit"}
+    error: dict[str, object] = {"loc": ["body", *loc], "msg": msg, "type": "value_error.limit"}
     if cost is not None:
         error["estimate"] = cost.model_dump()
     return HTTPException(422, [error])
@@ -99,14 +125,21 @@ def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Est
     estimate); returns the estimate of an admitted config."""
     loc = loc or []
     if config.n_free > settings.max_disks:
-        raise _reject([*loc, "scene"], f"{config.n_free} free disks exceed this service's cap "
-                                       f"of {settings.max_disks}")
+        raise _reject(
+            [*loc, "scene"],
+            f"{config.n_free} free disks exceed this service's cap of {settings.max_disks}",
+        )
     if config.run.duration > settings.max_duration:
-        raise _reject([*loc, "run", "duration"], f"run.duration = {config.run.duration:g} s "
-                                                 f"exceeds the cap of {settings.max_duration:g} s")
+        raise _reject(
+            [*loc, "run", "duration"],
+            f"run.duration = {config.run.duration:g} s "
+            f"exceeds the cap of {settings.max_duration:g} s",
+        )
     if config.expected_steps > settings.max_steps:
-        raise _reject([*loc, "numerics", "dt"], f"{config.expected_steps:.3g} steps exceed the "
-                                                f"cap of {settings.max_steps:.3g}")
+        raise _reject(
+            [*loc, "numerics", "dt"],
+            f"{config.expected_steps:.3g} steps exceed the cap of {settings.max_steps:.3g}",
+        )
     cost = estimate(config)
     admit_cost(cost, settings, loc)
     return cost
@@ -115,15 +148,20 @@ def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Est
 def admit_cost(cost: Estimate, settings: Settings, loc: list) -> None:
     """422 when the estimated wall time or output passes the service's caps."""
     if cost.wall_seconds > settings.max_wall_seconds:
-        raise _reject(loc or ["run", "duration"],
-                      f"estimated wall time {cost.wall_seconds:.3g} s ({cost.steps:.3g} steps) "
-                      f"exceeds this service's cap of {settings.max_wall_seconds:.3g} s",
-                      cost)
+        raise _reject(
+            loc or ["run", "duration"],
+            f"estimated wall time {cost.wall_seconds:.3g} s ({cost.steps:.3g} steps) "
+            f"exceeds this service's cap of {settings.max_wall_seconds:.3g} s",
+            cost,
+        )
     if cost.output_bytes > settings.max_output_bytes:
         parts = ", ".join(f"{k} {v:.3g}" for k, v in cost.output_bytes_by_file.items() if v)
-        raise _reject(loc or ["run"], f"estimated output {cost.output_bytes:.3g} bytes ({parts}) "
-                                      f"exceeds this service's cap of {settings.max_output_bytes:.3g} bytes",
-                      cost)
+        raise _reject(
+            loc or ["run"],
+            f"estimated output {cost.output_bytes:.3g} bytes ({parts}) "
+            f"exceeds this service's cap of {settings.max_output_bytes:.3g} bytes",
+            cost,
+        )
 
 
 def queue_full(err: QueueFull) -> HTTPException:

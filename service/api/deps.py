@@ -3,16 +3,19 @@
 They are coroutines on purpose: FastAPI would run plain functions in its thread pool, one
 hop per dependency per request, which dominates a status request's latency under load.
 """
+
 from __future__ import annotations
 
 import secrets
 from functools import lru_cache
+from pathlib import Path as PathLib
 from typing import Annotated
 
 from fastapi import Depends, Header, HTTPException, Path, status
 
 from ..registry import Registry
 from ..settings import Settings, get_settings
+
 
 async def current_settings() -> Settings:
     """The app's settings (create_app(settings) overrides this dependency)."""
@@ -28,7 +31,7 @@ SweepId = Annotated[str, Path(pattern=RUN_ID, description="opaque sweep id (32 h
 
 @lru_cache(maxsize=8)
 def _registry_for(data_dir: str) -> Registry:
-    return Registry(data_dir)
+    return Registry(PathLib(data_dir))
 
 
 async def get_registry(settings: SettingsDep) -> Registry:
@@ -39,17 +42,22 @@ async def get_registry(settings: SettingsDep) -> Registry:
 RegistryDep = Annotated[Registry, Depends(get_registry)]
 
 
-async def require_token(settings: SettingsDep,
-                        authorization: Annotated[str | None, Header()] = None) -> None:
+async def require_token(
+    settings: SettingsDep, authorization: Annotated[str | None, Header()] = None
+) -> None:
     """With SNOFLO_TOKEN set, mutating endpoints need `Authorization: Bearer <token>`
     (the scheme name in any case, RFC 9110 section 11.1)."""
     if settings.token is None:
         return
     scheme, _, given = (authorization or "").strip().partition(" ")
     if scheme.lower() != "bearer" or not secrets.compare_digest(
-            given.strip().encode("utf-8", "surrogateescape"), settings.token.encode()):
-        raise HTTPException(status.HTTP_401_UNAUTHORIZED, "missing or wrong bearer token",
-                            headers={"WWW-Authenticate": "Bearer"})
+        given.strip().encode("utf-8", "surrogateescape"), settings.token.encode()
+    ):
+        raise HTTPException(
+            status.HTTP_401_UNAUTHORIZED,
+            "missing or wrong bearer token",
+            headers={"WWW-Authenticate": "Bearer"},
+        )
 
 
 Mutating = [Depends(require_token)]

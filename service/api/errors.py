@@ -4,6 +4,7 @@ FastAPI's own handler echoes a rejected value into the 422 body; a NaN, an infin
 lone surrogate there cannot be encoded as JSON (or as UTF-8), and the request would end in a
 500 instead. These handlers make every value in an error body JSON- and UTF-8-safe first.
 """
+
 from __future__ import annotations
 
 import logging
@@ -55,8 +56,11 @@ def json_safe(value):
 async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
     errors = []
     for err in exc.errors():
-        entry = {"loc": json_safe(list(err.get("loc", ()))), "msg": json_safe(err.get("msg", "")),
-                 "type": json_safe(err.get("type", "value_error"))}
+        entry = {
+            "loc": json_safe(list(err.get("loc", ()))),
+            "msg": json_safe(err.get("msg", "")),
+            "type": json_safe(err.get("type", "value_error")),
+        }
         if "input" in err:
             shown = json_safe(err["input"])
             entry["input"] = safe_text(shown, MAX_SHOWN) if isinstance(shown, str) else shown
@@ -65,18 +69,22 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
 
 
 async def _http_error(request: Request, exc: HTTPException) -> JSONResponse:
-    return JSONResponse({"detail": json_safe(exc.detail)}, status_code=exc.status_code,
-                        headers=exc.headers)
+    return JSONResponse(
+        {"detail": json_safe(exc.detail)}, status_code=exc.status_code, headers=exc.headers
+    )
 
 
 async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     log.exception("unhandled error on %s %s", request.method, request.url.path)
-    return JSONResponse({"detail": f"internal error ({type(exc).__name__}); "
-                                   "details are in the server log"}, status_code=500)
+    return JSONResponse(
+        {"detail": f"internal error ({type(exc).__name__}); details are in the server log"},
+        status_code=500,
+    )
 
 
 def install(app: FastAPI) -> None:
     """Register the handlers on `app`."""
-    app.add_exception_handler(RequestValidationError, _validation_error)
-    app.add_exception_handler(HTTPException, _http_error)
+    # Starlette types a handler for any Exception; each of these takes the one it is for
+    app.add_exception_handler(RequestValidationError, _validation_error)  # type: ignore[arg-type]
+    app.add_exception_handler(HTTPException, _http_error)  # type: ignore[arg-type]
     app.add_exception_handler(Exception, _unexpected)

@@ -1,4 +1,5 @@
 """The FastAPI application: runs, sweeps, health; OpenAPI at /docs."""
+
 from __future__ import annotations
 
 import asyncio
@@ -8,7 +9,8 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.responses import JSONResponse
 
-from storage.rundir import package_version
+from snoflo.storage.rundir import package_version
+
 from ..settings import Settings, get_settings
 from . import errors
 from .deps import current_settings
@@ -37,14 +39,17 @@ class BodyLimit:
         if declared is not None and declared.isdigit() and int(declared) > limit:
             return await _refuse(413, f"request body exceeds {limit} bytes")(scope, receive, send)
         try:
-            body, disconnected = await asyncio.wait_for(_read_body(receive, limit),
-                                                        settings.body_timeout_seconds)
+            body, disconnected = await asyncio.wait_for(
+                _read_body(receive, limit), settings.body_timeout_seconds
+            )
         except _BodyTooLarge as err:
-            return await _refuse(413, f"request body exceeds {limit} bytes",
-                                 close=not err.drained)(scope, receive, send)
+            return await _refuse(413, f"request body exceeds {limit} bytes", close=not err.drained)(
+                scope, receive, send
+            )
         except TimeoutError:
-            return await _refuse(408, "request body not received within "
-                                      f"{settings.body_timeout_seconds:g} s")(scope, receive, send)
+            return await _refuse(
+                408, f"request body not received within {settings.body_timeout_seconds:g} s"
+            )(scope, receive, send)
         replayed = False
 
         async def replay():
@@ -72,7 +77,8 @@ DRAIN_FACTOR = 16
 
 async def _read_body(receive, limit: int) -> tuple[bytes, bool]:
     """(body, client disconnected) of a request; _BodyTooLarge past `limit` bytes."""
-    parts, seen = [], 0
+    parts: list[bytes] = []
+    seen = 0
     while True:
         message = await receive()
         if message["type"] == "http.disconnect":
@@ -95,8 +101,9 @@ async def _read_body(receive, limit: int) -> tuple[bytes, bool]:
 
 
 def _refuse(code: int, detail: str, close: bool = True) -> JSONResponse:
-    return JSONResponse({"detail": detail}, status_code=code,
-                        headers={"connection": "close"} if close else None)
+    return JSONResponse(
+        {"detail": detail}, status_code=code, headers={"connection": "close"} if close else None
+    )
 
 
 @asynccontextmanager
@@ -112,9 +119,13 @@ async def _lifespan(app: FastAPI):
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The app; with `settings`, these instead of the environment's (tests, embedding)."""
-    app = FastAPI(lifespan=_lifespan, title="SNOFLO", version=package_version(),
-                  description="Submit 2-D granular shear-flow runs and sweeps, follow them, "
-                              "resume them, fetch S/N and M/S tables.")
+    app = FastAPI(
+        lifespan=_lifespan,
+        title="SNOFLO",
+        version=package_version(),
+        description="Submit 2-D granular shear-flow runs and sweeps, follow them, "
+        "resume them, fetch S/N and M/S tables.",
+    )
     app.include_router(runs.router)
     app.include_router(sweeps.router)
     app.include_router(health.router)

@@ -1,9 +1,10 @@
 """Request and response bodies of the API."""
+
 from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from solver.config import RunConfig
+from snoflo.solver.config import RunConfig
 
 
 class Estimate(BaseModel):
@@ -14,7 +15,8 @@ class Estimate(BaseModel):
     memory_bytes: float = Field(description="expected memory of the run in its worker [bytes]")
     output_bytes: float = Field(description="expected size of the run's files [bytes]")
     output_bytes_by_file: dict[str, float] = Field(
-        description="the same by file: results, checkpoints (the two kept), snapshots [bytes]")
+        description="the same by file: results, checkpoints (the two kept), snapshots [bytes]"
+    )
 
 
 class RunCreated(BaseModel):
@@ -55,7 +57,9 @@ class SweepCreate(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     base: RunConfig = Field(default_factory=RunConfig)
     vary: dict[str, list[float | int | str | bool]] = Field(
-        description="dotted config fields and the values to take, e.g. {'drive.overburden': [2000, 40000]}")
+        description="dotted config fields and the values to take, "
+        "e.g. {'drive.overburden': [2000, 40000]}"
+    )
     force: bool = Field(False, description="recompute runs whose config is already known")
 
 

@@ -1,4 +1,5 @@
 """/health: are workers alive, how deep is the queue."""
+
 from __future__ import annotations
 
 from fastapi import APIRouter
@@ -16,5 +17,10 @@ def health(registry: RegistryDep, settings: SettingsDep) -> Health:
     queued = registry.count("queued")
     running = registry.count("running")
     ok = "ok" if alive or not (queued or running) else "no workers"
-    return Health(status=ok, workers_alive=len(alive), workers=[WorkerPublic(**w) for w in alive],
-                  queue_depth=queued, running=running)
+    return Health(
+        status=ok,
+        workers_alive=len(alive),
+        workers=[WorkerPublic(**w) for w in alive],
+        queue_depth=queued,
+        running=running,
+    )

@@ -1,4 +1,5 @@
 """/runs: submit, list, inspect, summarise, resume, cancel, download."""
+
 from __future__ import annotations
 
 from typing import Literal
@@ -6,12 +7,12 @@ from typing import Literal
 from fastapi import APIRouter, HTTPException, Query, Response, status
 from fastapi.responses import FileResponse, PlainTextResponse
 
-from solver.config import RunConfig, canonical_json
-from solver.summary import to_csv, to_json
-from storage.results import RESULTS_NAME
-from storage.summary import load_summary
-from ...executor import config_from_row
-from ...jobs import RESUMABLE, JobStatus
+from snoflo.solver.config import RunConfig, canonical_json
+from snoflo.solver.summary import to_csv, to_json
+from snoflo.storage.results import RESULTS_NAME
+from snoflo.storage.summary import load_summary
+
+from ...jobs import RESUMABLE, JobStatus, config_from_row
 from ...registry import QueueFull
 from ..convert import admit, queue_full, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
@@ -27,18 +28,30 @@ def _row(registry, run_id: str) -> dict:
     return row
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, response_model=RunCreated, dependencies=Mutating)
-def submit_run(config: RunConfig, registry: RegistryDep, settings: SettingsDep, response: Response,
-               force: bool = False) -> RunCreated:
+@router.post(
+    "", status_code=status.HTTP_201_CREATED, response_model=RunCreated, dependencies=Mutating
+)
+def submit_run(
+    config: RunConfig,
+    registry: RegistryDep,
+    settings: SettingsDep,
+    response: Response,
+    force: bool = False,
+) -> RunCreated:
     """Queue a run; the same config returns the existing run (200) unless `force`.
 
     The response carries the run's estimate: wall time, memory and output; a config whose
     estimate passes the service's caps is refused (422) with it."""
     cost = admit(config, settings)
     try:
-        row, created = registry.submit(canonical_json(config), config.content_hash(),
-                                       config.run.duration, settings.max_attempts, force,
-                                       max_queued=settings.max_queued)
+        row, created = registry.submit(
+            canonical_json(config),
+            config.content_hash(),
+            config.run.duration,
+            settings.max_attempts,
+            force,
+            max_queued=settings.max_queued,
+        )
     except QueueFull as err:
         raise queue_full(err) from None
     if not created:
@@ -47,9 +60,12 @@ def submit_run(config: RunConfig, registry: RegistryDep, settings: SettingsDep, 
 
 
 @router.get("", response_model=RunsPublic)
-def list_runs(registry: RegistryDep, status_: JobStatus | None = Query(None, alias="status"),
-              limit: int = Query(1000, ge=1, le=10000),
-              offset: int = Query(0, ge=0, le=10**9)) -> RunsPublic:
+def list_runs(
+    registry: RegistryDep,
+    status_: JobStatus | None = Query(None, alias="status"),
+    limit: int = Query(1000, ge=1, le=10000),
+    offset: int = Query(0, ge=0, le=10**9),
+) -> RunsPublic:
     """Runs in submission order, optionally of one status."""
     rows = registry.list(status_.value if status_ else None, limit, offset)
     return RunsPublic(data=[run_public(r) for r in rows], count=len(rows))
@@ -63,21 +79,27 @@ async def get_run(run_id: RunId, registry: RegistryDep) -> RunPublic:
 
 
 @router.get("/{run_id}/summary", responses={200: {"content": {"text/csv": {}}}})
-def get_summary(run_id: RunId, registry: RegistryDep,
-                format: Literal["json", "csv"] = "json") -> Response:
+def get_summary(
+    run_id: RunId, registry: RegistryDep, format: Literal["json", "csv"] = "json"
+) -> Response:
     """Per-interval measurements, their mean and uncertainty (completed intervals so far)."""
     _row(registry, run_id)
     try:
         summary = load_summary(registry.run_dir(run_id))
     except FileNotFoundError:
-        raise HTTPException(status.HTTP_409_CONFLICT, "the run has not written results yet") from None
+        raise HTTPException(
+            status.HTTP_409_CONFLICT, "the run has not written results yet"
+        ) from None
     if format == "csv":
         return PlainTextResponse(to_csv(summary), media_type="text/csv")
     return Response(to_json(summary), media_type="application/json")
 
 
-@router.get("/{run_id}/result", response_class=FileResponse,
-            responses={200: {"content": {"application/x-hdf5": {}}}})
+@router.get(
+    "/{run_id}/result",
+    response_class=FileResponse,
+    responses={200: {"content": {"application/x-hdf5": {}}}},
+)
 def get_result(run_id: RunId, registry: RegistryDep) -> FileResponse:
     """The run's results.h5."""
     _row(registry, run_id)
@@ -88,35 +110,57 @@ def get_result(run_id: RunId, registry: RegistryDep) -> FileResponse:
 
 
 @router.post("/{run_id}/resume", response_model=RunPublic, dependencies=Mutating)
-def resume_run(run_id: RunId, registry: RegistryDep, settings: SettingsDep,
-               body: ResumeRequest | None = None) -> RunPublic:
+def resume_run(
+    run_id: RunId, registry: RegistryDep, settings: SettingsDep, body: ResumeRequest | None = None
+) -> RunPublic:
     """Continue a failed, cancelled or finished run from its checkpoint, optionally longer."""
     row = _row(registry, run_id)
     if JobStatus(row["status"]) not in RESUMABLE:
-        raise HTTPException(status.HTTP_409_CONFLICT, f"run is {row['status']}; only "
-                            "failed, cancelled or completed runs resume")
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            f"run is {row['status']}; only failed, cancelled or completed runs resume",
+        )
     config = config_from_row(row)
     if body is not None and body.duration is not None:
         if body.duration < config.run.duration:
-            raise HTTPException(422, [{
-                "loc": ["body", "duration"], "type": "value_error",
-                "msg": f"duration {body.duration:g} s is shorter than the run's {config.run.duration:g} s"}])
+            raise HTTPException(
+                422,
+                [
+                    {
+                        "loc": ["body", "duration"],
+                        "type": "value_error",
+                        "msg": f"duration {body.duration:g} s is shorter than the run's "
+                        f"{config.run.duration:g} s",
+                    }
+                ],
+            )
         try:
             config = config.with_duration(body.duration)
         except ValueError as err:
-            raise HTTPException(422, [{
-                "loc": ["body", "duration"], "type": "value_error", "msg": str(err)}]) from None
+            raise HTTPException(
+                422, [{"loc": ["body", "duration"], "type": "value_error", "msg": str(err)}]
+            ) from None
         admit(config, settings)
     try:
-        row = registry.resume(run_id, canonical_json(config), config.content_hash(),
-                              config.run.duration, max_queued=settings.max_queued)
+        resumed = registry.resume(
+            run_id,
+            canonical_json(config),
+            config.content_hash(),
+            config.run.duration,
+            max_queued=settings.max_queued,
+        )
     except QueueFull as err:
         raise queue_full(err) from None
-    return run_public(row)
+    if resumed is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, "no such run")
+    return run_public(resumed)
 
 
 @router.post("/{run_id}/cancel", response_model=RunPublic, dependencies=Mutating)
 def cancel_run(run_id: RunId, registry: RegistryDep) -> RunPublic:
     """Cancel a queued run, or stop a running one at its next progress report."""
     _row(registry, run_id)
-    return run_public(registry.cancel(run_id))
+    row = registry.cancel(run_id)
+    if row is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, "no such run")
+    return run_public(row)

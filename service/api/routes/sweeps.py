@@ -1,4 +1,5 @@
 """/sweeps: one run per combination of varied fields, and the thesis-style table."""
+
 from __future__ import annotations
 
 from typing import Literal
@@ -6,11 +7,12 @@ from typing import Literal
 from fastapi import APIRouter, HTTPException, Response, status
 from fastapi.responses import PlainTextResponse
 
-from solver.config import canonical_json
-from solver.summary import to_json
-from storage.summary import load_summary
-from ...sweeps import expand, table_rows, to_csv, to_markdown
+from snoflo.solver.config import canonical_json
+from snoflo.solver.summary import to_json
+from snoflo.storage.summary import load_summary
+
 from ...registry import QueueFull
+from ...sweeps import expand, table_rows, to_csv, to_markdown
 from ..convert import admit, admit_cost, queue_full, run_public, total
 from ..deps import Mutating, RegistryDep, SettingsDep, SweepId
 from ..schemas import SweepCreate, SweepCreated, SweepPublic
@@ -25,37 +27,60 @@ def _sweep(registry, sweep_id: str):
     return found
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, response_model=SweepCreated, dependencies=Mutating)
+@router.post(
+    "", status_code=status.HTTP_201_CREATED, response_model=SweepCreated, dependencies=Mutating
+)
 def submit_sweep(body: SweepCreate, registry: RegistryDep, settings: SettingsDep) -> SweepCreated:
     """Expand `vary` over `base` and queue one run per combination."""
     n = 1
     for values in body.vary.values():
         n *= len(values)
     if not body.vary or n == 0:
-        raise HTTPException(422, [{
-            "loc": ["body", "vary"], "type": "value_error", "msg": "vary needs at least one field with values"}])
+        raise HTTPException(
+            422,
+            [
+                {
+                    "loc": ["body", "vary"],
+                    "type": "value_error",
+                    "msg": "vary needs at least one field with values",
+                }
+            ],
+        )
     if n > settings.max_sweep_runs:
-        raise HTTPException(422, [{
-            "loc": ["body", "vary"], "type": "value_error.limit",
-            "msg": f"{n} combinations exceed the cap of {settings.max_sweep_runs}"}])
+        raise HTTPException(
+            422,
+            [
+                {
+                    "loc": ["body", "vary"],
+                    "type": "value_error.limit",
+                    "msg": f"{n} combinations exceed the cap of {settings.max_sweep_runs}",
+                }
+            ],
+        )
     try:
         combos = expand(body.base, body.vary)
     except ValueError as err:
-        raise HTTPException(422, [{
-            "loc": ["body", "vary"], "type": "value_error", "msg": str(err)}]) from None
+        raise HTTPException(
+            422, [{"loc": ["body", "vary"], "type": "value_error", "msg": str(err)}]
+        ) from None
     costs = [admit(config, settings, ["vary", str(k)]) for k, (_, config) in enumerate(combos)]
     cost = total(costs)
     admit_cost(cost, settings, ["vary"])
     try:
         submitted = registry.submit_many(
             [(canonical_json(c), c.content_hash(), c.run.duration) for _, c in combos],
-            settings.max_attempts, body.force, max_queued=settings.max_queued)
+            settings.max_attempts,
+            body.force,
+            max_queued=settings.max_queued,
+        )
     except QueueFull as err:
         raise queue_full(err) from None
-    members = [(row["id"], setting) for (row, _), (setting, _) in zip(submitted, combos)]
+    pairs = zip(submitted, combos, strict=True)
+    members = [(row["id"], setting) for (row, _), (setting, _) in pairs]
     spec = {"base": body.base.model_dump(mode="json"), "vary": body.vary}
-    return SweepCreated(id=registry.create_sweep(spec, members), runs=[m[0] for m in members],
-                        estimate=cost)
+    return SweepCreated(
+        id=registry.create_sweep(spec, members), runs=[m[0] for m in members], estimate=cost
+    )
 
 
 @router.get("/{sweep_id}", response_model=SweepPublic)
@@ -66,13 +91,20 @@ def get_sweep(sweep_id: SweepId, registry: RegistryDep) -> SweepPublic:
     counts: dict[str, int] = {}
     for r in runs:
         counts[r.status] = counts.get(r.status, 0) + 1
-    return SweepPublic(id=sweep_id, runs=runs, counts=counts,
-                       progress=sum(r.progress for r in runs) / max(len(runs), 1))
+    return SweepPublic(
+        id=sweep_id,
+        runs=runs,
+        counts=counts,
+        progress=sum(r.progress for r in runs) / max(len(runs), 1),
+    )
 
 
-@router.get("/{sweep_id}/table", responses={200: {"content": {"text/csv": {}, "text/markdown": {}}}})
-def get_table(sweep_id: SweepId, registry: RegistryDep,
-              format: Literal["json", "csv", "markdown"] = "json") -> Response:
+@router.get(
+    "/{sweep_id}/table", responses={200: {"content": {"text/csv": {}, "text/markdown": {}}}}
+)
+def get_table(
+    sweep_id: SweepId, registry: RegistryDep, format: Literal["json", "csv", "markdown"] = "json"
+) -> Response:
     """One row per setting: the thesis's six quantities as mean ± uncertainty and per interval."""
     spec, members = _sweep(registry, sweep_id)
     rows = []
@@ -88,5 +120,6 @@ def get_table(sweep_id: SweepId, registry: RegistryDep,
         return PlainTextResponse(to_csv(table, varied), media_type="text/csv")
     if format == "markdown":
         return PlainTextResponse(to_markdown(table, varied), media_type="text/markdown")
-    return Response(to_json({"sweep": sweep_id, "vary": varied, "rows": table}),
-                    media_type="application/json")
+    return Response(
+        to_json({"sweep": sweep_id, "vary": varied, "rows": table}), media_type="application/json"
+    )

@@ -1,0 +1,33 @@
+"""Integer codes the kernels branch on, each with its one map from the config's names.
+
+Plain Python (no Numba): the config, the failure messages and the kernels share these.
+"""
+
+#: contact laws (numerics.contact_law)
+LAW_WALTON_BRAUN = 0
+LAW_SNOFLO1988 = 1
+CONTACT_LAWS = {"walton_braun": LAW_WALTON_BRAUN, "snoflo1988": LAW_SNOFLO1988}
+
+#: integrators (numerics.integrator)
+INT_VERLET = 0
+INT_SNOFLO1988 = 1
+INTEGRATORS = {"verlet": INT_VERLET, "snoflo1988": INT_SNOFLO1988}
+
+#: kernel exit status
+OK = 0
+FAIL_OVERLAP = 1  # overlap beyond the soft-disk limit
+FAIL_NONFINITE = 2  # NaN or inf in the state
+FAIL_LEFT_CELL = 3  # a disk crossed a wall row
+FAIL_FLEW_OFF = 4  # top block above the ceiling
+FAIL_JUMP_OVERLAP = 5  # a free-flight jump landed in overlap
+FAIL_LIST_OVERFLOW = 6  # neighbour list capacity exceeded
+
+#: the short cause of each failure status, as runs and the API report it
+CAUSES = {
+    FAIL_OVERLAP: "overlap",
+    FAIL_NONFINITE: "nonfinite",
+    FAIL_LEFT_CELL: "left_cell",
+    FAIL_FLEW_OFF: "flew_off",
+    FAIL_JUMP_OVERLAP: "jump_overlap",
+    FAIL_LIST_OVERFLOW: "list_overflow",
+}

@@ -1,0 +1,201 @@
+"""What every event of the time loop shares: the clock, the checks, the sums, the jumps.
+
+An event is a fixed step of one integrator (solver.steps) or a free-flight jump. Each ends
+in `finish_event`, which lands the clock exactly on the boundary, samples the profiles when
+due and checks the bodies; each failure fills the records.INFO record and returns its code.
+"""
+
+import math
+
+from .codes import (
+    FAIL_FLEW_OFF,
+    FAIL_JUMP_OVERLAP,
+    FAIL_LEFT_CELL,
+    FAIL_LIST_OVERFLOW,
+    FAIL_NONFINITE,
+    FAIL_OVERLAP,
+    OK,
+)
+from .freeflight import image_safe_limit, time_to_contact
+from .integrate import first_bad_disk, fly
+from .jit import inlined, kernel
+from .neighbours import rebuild_list
+
+
+@inlined
+def fail(info, code, value, index, t):
+    """Note where the run failed (value, disk or -1, time [s]); returns `code`."""
+    info.value = value
+    info.index = index
+    info.time = t
+    return code
+
+
+@inlined
+def _first_bad(st, prm, part_sums):
+    """First disk outside the wall rows or not finite, -1 if none; a move in parts noted
+    each part's first bad disk in `part_sums`."""
+    if prm.parts == 1:
+        return first_bad_disk(0, st.pos.shape[0], st.pos, st.top[0].y)
+    for c in range(part_sums.shape[0]):
+        if part_sums[c].bad >= 0:
+            return part_sums[c].bad
+    return -1
+
+
+@inlined
+def _check_bodies(st, prm, ws, info, t):
+    """Status after a move: every disk between the wall rows, the top block in range."""
+    top = st.top[0]
+    if not (math.isfinite(top.y) and math.isfinite(top.vy)):
+        return fail(info, FAIL_NONFINITE, top.y, -1, t)
+    if top.y > prm.y_ceiling:
+        return fail(info, FAIL_FLEW_OFF, top.y, -1, t)
+    bad = _first_bad(st, prm, ws.part_sums)
+    if bad >= 0:
+        x, y = st.pos[bad, 0], st.pos[bad, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return fail(info, FAIL_NONFINITE, y, bad, t)
+        return fail(info, FAIL_LEFT_CELL, y, bad, t)
+    return OK
+
+
+@kernel
+def _sample_profile(pos, vel, profile, weight, bin_h):
+    """Add every disk's velocity moments, weighted by `weight` [s], to its y bin."""
+    n_bins = profile.shape[0]
+    for i in range(pos.shape[0]):
+        b = int(pos[i, 1] / bin_h)
+        if b < 0 or b >= n_bins:
+            continue
+        vx = vel[i, 0]
+        vy = vel[i, 1]
+        q = profile[b]
+        q.count += weight
+        q.vx += vx * weight
+        q.vy += vy * weight
+        q.vx2 += vx * vx * weight
+        q.vy2 += vy * vy * weight
+
+
+@inlined
+def finish_event(st, prm, ws, info, t, h, t_end):
+    """Advance the clock by h (landing exactly on t_end), sample profiles, check the bodies."""
+    clock = st.clock[0]
+    t_new = t + h
+    if t_new >= t_end or h >= t_end - t:
+        t_new = t_end
+    clock.t = t_new
+    if t_new - clock.profile_t >= prm.profile_dt:
+        weight = t_new - clock.profile_t
+        _sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h)
+        st.sums[0].profile_t += weight
+        clock.profile_t = t_new
+    return _check_bodies(st, prm, ws, info, t_new)
+
+
+@inlined
+def rebuild_or_fail(st, prm, ws, info, t):
+    """Rebuild the Verlet list; OK, or the overflow failure (the run then grows the list)."""
+    if rebuild_list(st, prm, ws) < 0:
+        return fail(info, FAIL_LIST_OVERFLOW, st.pair_i.shape[0], -1, t)
+    ws.loop[0].stale = False
+    return OK
+
+
+@inlined
+def check_evaluation(st, ws, info, t):
+    """After a force evaluation: note its overlaps; the first one after a jump may not
+    overlap by more than one step's approach."""
+    ev = ws.ev[0]
+    loop = ws.loop[0]
+    st.counters[0].overlaps = ev.overlaps
+    if ev.max_overlap > loop.jump_limit:
+        return fail(info, FAIL_JUMP_OVERLAP, ev.max_overlap, ev.max_pair, t)
+    loop.jump_limit = math.inf
+    return OK
+
+
+@inlined
+def end_step(st, prm, ws, info, t, h, t_end, y_eval, work):
+    """Count a fixed step of length h [s], add it to the interval's sums, check it."""
+    ev = ws.ev[0]
+    sums = st.sums[0]
+    st.counters[0].steps += 1
+    sums.time += h
+    sums.steps += 1.0
+    sums.fx += ev.fx * h
+    sums.fy += ev.fy * h
+    sums.y_top += y_eval * h
+    sums.work_in += work
+    sums.dissipated += ev.dissipated
+    if ev.active > 0:
+        sums.contact += h
+    if ev.multi > 0:
+        sums.multi += h
+        sums.fx_multi += ev.fx * h
+        sums.fy_multi += ev.fy * h
+    if ev.multi_overlap > 0:
+        sums.multi_overlap += h
+    if ev.max_overlap > sums.max_overlap:
+        sums.max_overlap = ev.max_overlap
+    if ev.max_overlap > prm.overlap_max:
+        return fail(info, FAIL_OVERLAP, ev.max_overlap, ev.max_pair, t + h)
+    return finish_event(st, prm, ws, info, t, h, t_end)
+
+
+@inlined
+def _jump_horizon(vel, top, prm):
+    """Longest jump [s] in which no body moves more than skin / 2 (gravity included).
+
+    Both searches use it, so that they jump alike: within it a Verlet list just built holds
+    every pair that can touch, and no pair can reach another periodic image.
+    """
+    vmax = math.sqrt(prm.u**2 + top.vy**2)
+    for i in range(vel.shape[0]):
+        v = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
+        if v > vmax:
+            vmax = v
+    budget = 0.5 * prm.skin
+    g = max(prm.g, prm.g_disks)
+    return 2.0 * budget / (vmax + math.sqrt(vmax * vmax + 2.0 * g * budget))
+
+
+@kernel
+def _try_jump(st, prm, remaining, ws):
+    """Jump if the next contact is at least a step away (or beyond the boundary).
+
+    Returns (jump length [s], 0 if none; the largest relative speed at the jump [m/s]).
+    """
+    limit = min(remaining, _jump_horizon(st.vel, st.top[0], prm), image_safe_limit(st.vel, prm))
+    t_jump, v_rel = time_to_contact(st, prm, limit, not prm.verlet_list)
+    if t_jump < prm.dt and t_jump < remaining:
+        return 0.0, 0.0
+    y_integral, g_work, stale = fly(st, prm, t_jump, ws.part_sums)
+    ws.loop[0].stale = stale
+    sums = st.sums[0]
+    sums.time += t_jump
+    sums.y_top += y_integral
+    sums.work_in += g_work
+    sums.jumps += 1.0
+    return t_jump, v_rel
+
+
+@inlined
+def jump_event(st, prm, ws, info, t, t_end):
+    """A free-flight jump, when no pair overlaps and the next contact is a step away or more.
+
+    Returns (jumped, status).
+    """
+    if not prm.free_flight or st.counters[0].overlaps != 0:
+        return False, OK
+    if prm.verlet_list:  # a jump may use the whole skin: start from a fresh list
+        status = rebuild_or_fail(st, prm, ws, info, t)
+        if status != OK:
+            return True, status
+    t_jump, v_rel = _try_jump(st, prm, t_end - t, ws)
+    if t_jump == 0.0:
+        return False, OK
+    ws.loop[0].jump_limit = v_rel * prm.dt * 1.01 + 1e-12 * prm.d
+    st.counters[0].jumps += 1
+    return True, finish_event(st, prm, ws, info, t, t_jump, t_end)

@@ -1,0 +1,92 @@
+"""One event per call for each integrator: a free-flight jump when the flow allows it, else
+a fixed step. The time loop (solver.kernel) and the isolated collision (solver.collision)
+both advance with these, so that both measure the same integrator.
+
+`verlet_step` keeps the forces at the current positions from the step before; the 1988 step
+evaluates them first, at the start of its step, as the thesis's program did.
+"""
+
+from .codes import OK
+from .events import check_evaluation, end_step, jump_event, rebuild_or_fail
+from .forces import evaluate_forces
+from .integrate import accelerate_disks, kick_disks, move_bodies, top_acceleration
+from .jit import inlined
+
+
+@inlined
+def _fixed_step(remaining, prm):
+    """Length of the next fixed step [s]: dt, or what is left to the boundary."""
+    return prm.dt if remaining > prm.dt else remaining
+
+
+@inlined
+def verlet_step(st, prm, ws, info, t_end):
+    """A jump, or x += v h + a h^2/2; forces at the new x; v += (a + a_new) h / 2.
+
+    Returns a status code (codes.OK or a failure noted in `info`).
+    """
+    t = st.clock[0].t
+    jumped, status = jump_event(st, prm, ws, info, t, t_end)
+    if jumped:
+        return status
+    h = _fixed_step(t_end - t, prm)
+    top = st.top[0]
+    fx_old = top.fx
+    fy_old = top.fy
+    dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums)
+    if stale:
+        status = rebuild_or_fail(st, prm, ws, info, t)
+        if status != OK:
+            return status
+    evaluate_forces(st, prm, ws)
+    ev = ws.ev[0]
+    kick_disks(st, prm, ws.frc, h)
+    ay_top = top_acceleration(ev.fy, prm)
+    top.vy += 0.5 * (top.ay + ay_top) * h
+    top.ay = ay_top
+    top.fx = ev.fx
+    top.fy = ev.fy
+    work = -0.5 * ((fx_old + ev.fx) * dx_top + (fy_old + ev.fy) * dy_top) + g_work
+    status = check_evaluation(st, ws, info, t)
+    if status != OK:
+        return status
+    return end_step(st, prm, ws, info, t, h, t_end, top.y, work)
+
+
+@inlined
+def start_of_step_forces(st, prm, ws):
+    """Forces and accelerations of every body at the current positions."""
+    evaluate_forces(st, prm, ws)
+    ev = ws.ev[0]
+    accelerate_disks(st, prm, ws.frc)
+    top = st.top[0]
+    top.ay = top_acceleration(ev.fy, prm)
+    top.fx = ev.fx
+    top.fy = ev.fy
+
+
+@inlined
+def snoflo1988_step(st, prm, ws, info, t_end):
+    """Forces at the current x; then a jump, or x += v h + a h^2/2, v += a h.
+
+    Returns a status code (codes.OK or a failure noted in `info`).
+    """
+    t = st.clock[0].t
+    if ws.loop[0].stale:
+        status = rebuild_or_fail(st, prm, ws, info, t)
+        if status != OK:
+            return status
+    start_of_step_forces(st, prm, ws)
+    status = check_evaluation(st, ws, info, t)
+    if status != OK:
+        return status
+    jumped, status = jump_event(st, prm, ws, info, t, t_end)
+    if jumped:
+        return status
+    h = _fixed_step(t_end - t, prm)
+    top = st.top[0]
+    y_eval = top.y
+    dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(st, prm, h, True, ws.part_sums)
+    top.vy += top.ay * h
+    work = -(top.fx * dx_top + top.fy * dy_top) + g_work
+    return end_step(st, prm, ws, info, t, h, t_end, y_eval, work)
