@@ -163,6 +163,17 @@ def _evaluate_part(
     _report(report, fx_top, fy_top, n_active, multi, n_over, lost_in, max_ov, max_pair, multi_ov)
 
 
+@kernel
+def _evaluate_part_call(
+    c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report
+):
+    """`_evaluate_part` as a real call from the threaded loop: inlined into a `prange` body it
+    ran 10 % slower at 10^5 disks (measured), as a call it runs the serial build."""
+    _evaluate_part(
+        c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report
+    )
+
+
 @inlined
 def _report(out, fx, fy, active, multi, overlaps, dissipated, max_overlap, max_pair, multi_overlap):
     """Fill the records.EVAL record `out`."""
@@ -258,7 +269,7 @@ def _evaluate_parts(
     n_parts = parts.shape[0]
     n_free = pos.shape[0]
     for c in prange(n_parts):
-        _evaluate_part(
+        _evaluate_part_call(
             c,
             n_parts,
             pos,

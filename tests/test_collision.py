@@ -13,18 +13,19 @@ K1, M, DT = 45000.0, 5e-7, 1e-7
 @pytest.mark.parametrize("wall", [False, True])
 def test_verlet_restitution_and_contact_time_are_analytic(wall):
     r = collide(K1, K1 / 0.49, M, DT, 1.0, "verlet", "walton_braun", wall)
-    assert abs(r["restitution"] - math.sqrt(0.49)) < 1e-3
-    mu = M if wall else M / 2
-    t_c = 0.5 * math.pi * (math.sqrt(mu / K1) + math.sqrt(mu / (K1 / 0.49)))
+    assert abs(r["restitution"] - 0.7) < 1e-3
+    # (pi/2)(sqrt(mu/K1) + sqrt(mu/K2)) and V sqrt(mu/K1) with mu = m (wall) or m/2, by hand
+    t_c, overlap = (8.9012e-6, 3.3333e-6) if wall else (6.2941e-6, 2.3570e-6)
     assert r["contact_time"] == pytest.approx(t_c, rel=0.01)
-    assert r["analytic_contact_time"] == pytest.approx(t_c, rel=1e-12)
-    assert r["max_overlap"] == pytest.approx(1.0 * math.sqrt(mu / K1), rel=0.01)
+    assert r["analytic_contact_time"] == pytest.approx(t_c, rel=1e-4)
+    assert r["max_overlap"] == pytest.approx(overlap, rel=0.01)
+    assert r["analytic_max_overlap"] == pytest.approx(overlap, rel=1e-4)
 
 
 def test_thesis_integrator_with_its_calibration_gives_its_restitution():
     r = collide(K1, K1 / 0.45, M, DT, 1.0, "snoflo1988", "snoflo1988")
     assert r["restitution"] == pytest.approx(0.699, abs=0.003)
-    assert r["analytic_restitution"] == pytest.approx(math.sqrt(0.45))
+    assert r["analytic_restitution"] == pytest.approx(0.670820, abs=1e-6)
 
 
 @pytest.mark.parametrize("integrator", ["verlet", "snoflo1988"])

@@ -14,8 +14,8 @@ from snoflo.solver.config import canonical_json
 def test_defaults_are_the_thesis_scene():
     c = RunConfig()
     assert (c.scene.width, c.scene.rows, c.scene.cols) == (4, 3, 3)
-    assert c.shear_speed == 5.0 and c.particles.k2 == pytest.approx(45000 / 0.49)
-    assert c.top_mass == pytest.approx(2000 * 4 * 1e-6 / 9.81)
+    assert c.shear_speed == 5.0 and c.particles.k2 == pytest.approx(91836.73, rel=1e-6)
+    assert c.top_mass == pytest.approx(8.1549e-4, rel=1e-4)  # P W d^2 / g
     assert c.expected_steps == pytest.approx(1e7)
     assert c.n_intervals == 2
 
@@ -103,8 +103,10 @@ def test_hashes_of_configs_stored_before_partitions_are_kept():
 
 def test_derived_values_are_exposed():
     d = RunConfig().derived()
-    assert d["dt_over_tc"] == pytest.approx(1e-7 / d["contact_time"])
-    assert d["contact_time_wall"] > d["contact_time"]
+    assert d["contact_time"] == pytest.approx(6.2941e-6, rel=1e-4)
+    assert d["contact_time_wall"] == pytest.approx(8.9012e-6, rel=1e-4)
+    assert d["dt_over_tc"] == pytest.approx(0.015888, rel=1e-4)
+    assert d["stability_limit"] == pytest.approx(0.5243, rel=1e-3)
 
 
 def test_validating_a_config_and_serving_the_api_load_no_kernel():
