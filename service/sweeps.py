@@ -10,7 +10,8 @@ import itertools
 import math
 
 from snoflo.solver.config import RunConfig
-from snoflo.solver.summary import TABLE_COLUMNS, mean_and_error
+from snoflo.solver.outputs import TABLE_COLUMNS
+from snoflo.solver.summary import mean_and_error
 
 
 def set_dotted(data: dict, path: str, value) -> None:

@@ -18,7 +18,7 @@ from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
 from .geometry import min_image
 from .jit import kernel
 from .params import Params
-from .state import SolverState, all_pairs, empty_history
+from .state import all_pairs, new_state
 from .steps import snoflo1988_step, verlet_step
 from .workspace import make_workspace
 
@@ -64,23 +64,7 @@ def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed):
     pair_i, pair_j = all_pairs(len(pos), _CELL_WIDTH)
     top = rec.record(rec.TOP)
     top["y"] = 10.0 * d
-    counters = rec.record(rec.COUNTERS)
-    counters["n_pairs"] = len(pair_i)
-    state = SolverState(
-        pos=pos,
-        vel=vel,
-        acc=np.zeros_like(pos),
-        top=top,
-        clock=rec.record(rec.CLOCK),
-        counters=counters,
-        pair_i=pair_i,
-        pair_j=pair_j,
-        pair_hist=empty_history(len(pair_i)),
-        ref_pos=pos.copy(),
-        sums=rec.record(rec.SUMS),
-        profile=np.zeros(1, dtype=rec.PROFILE),
-    )
-    return prm, state
+    return prm, new_state(pos, vel, pair_i, pair_j, len(pair_i), top, 1)
 
 
 @kernel

@@ -1,16 +1,8 @@
-"""Turning a kernel status into a specific, loud error (docs/model.md, "Failure modes")."""
+"""Turning a kernel status into a specific, loud error (docs/model.md, "Failures")."""
 
 from __future__ import annotations
 
-from .codes import (
-    CAUSES,
-    FAIL_FLEW_OFF,
-    FAIL_JUMP_OVERLAP,
-    FAIL_LEFT_CELL,
-    FAIL_LIST_OVERFLOW,
-    FAIL_NONFINITE,
-    FAIL_OVERLAP,
-)
+from . import codes
 from .config import RunConfig
 
 
@@ -56,37 +48,37 @@ def describe(code: int, info, config: RunConfig) -> SolverFailure:
     d = config.particles.diameter
     value, index, t = float(info["value"]), int(info["index"]), float(info["time"])
     at = f"at t = {t:.6g} s"
-    if code == FAIL_OVERLAP:
+    if code == codes.FAIL_OVERLAP:
         msg = (
             f"overlap {value / d:.4g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
             f"{_dt_hint(config)}"
         )
-    elif code == FAIL_NONFINITE:
+    elif code == codes.FAIL_NONFINITE:
         who = "the top block" if index < 0 else f"disk {index}"
         msg = (
             f"non-finite position or speed of {who} {at} (dt/t_c = {config.dt_over_tc:.3g}): "
             f"the state fed to the solver was not finite, or it blew up"
         )
-    elif code == FAIL_LEFT_CELL:
+    elif code == codes.FAIL_LEFT_CELL:
         where = "below the floor" if value < 0 else "above the top row"
         msg = (
             f"disk {index} left the cell {where} (y = {value / d:.3g} d) {at}: disks passed "
             f"through each other, {_dt_hint(config)}"
         )
-    elif code == FAIL_FLEW_OFF:
+    elif code == codes.FAIL_FLEW_OFF:
         msg = (
             f"top block flew off: y_top = {value / d:.3g} d above the ceiling "
             f"{config.ceiling_d:g} d {at}; the "
             f"overburden {config.drive.overburden:g} Pa cannot hold the flow at "
             f"{config.shear_speed:g} m/s (raise numerics.max_flow_depth if this is intended)"
         )
-    elif code == FAIL_JUMP_OVERLAP:
+    elif code == codes.FAIL_JUMP_OVERLAP:
         msg = (
             f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "
             f"approach, {at}"
         )
-    elif code == FAIL_LIST_OVERFLOW:
+    elif code == codes.FAIL_LIST_OVERFLOW:
         msg = f"neighbour list overflow: capacity {int(value)} pairs {at}"
     else:
         msg = f"solver status {code} {at}"
-    return SolverFailure(CAUSES.get(code, "unknown"), msg, t, value)
+    return SolverFailure(codes.CAUSES.get(code, "unknown"), msg, t, value)

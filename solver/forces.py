@@ -11,8 +11,6 @@ its range's sum plus the spills of the lower ranges, in range and list order. Th
 run on separate threads and the result is the same bit for bit on any number of threads.
 
 An evaluation reports into a records.EVAL record (`ws.ev`, or `ws.parts[c]` for part c).
-The threaded kernel takes the workspace's arrays one by one: inside a `prange` loop, Numba
-drops writes made through an array held in a tuple.
 """
 
 import math
@@ -262,29 +260,20 @@ def _combine_parts(parts, out):
 
 
 @threaded_kernel
-def _evaluate_parts(
-    pos, top_record, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, parts
-):
-    """The evaluation part by part on threads; each part reports into `parts`."""
+def _evaluate_parts(st, prm, ws):
+    """The evaluation part by part on threads; each part reports into `ws.parts`.
+
+    The arrays leave their tuples before the `prange` loop: inside it, Numba drops writes
+    made through an array held in a tuple.
+    """
+    pos, top, pair_i, pair_j, hist = st.pos, st.top, st.pair_i, st.pair_j, st.pair_hist
+    frc, counts, spills, spans, parts = ws.frc, ws.counts, ws.spills, ws.spans, ws.parts
+    n_pairs = st.counters[0].n_pairs
     n_parts = parts.shape[0]
     n_free = pos.shape[0]
     for c in prange(n_parts):
-        _evaluate_part_call(
-            c,
-            n_parts,
-            pos,
-            top_record[0],
-            pair_i,
-            pair_j,
-            n_pairs,
-            hist,
-            prm,
-            frc,
-            counts,
-            spills,
-            spans,
-            parts[c],
-        )
+        _evaluate_part_call(c, n_parts, pos, top[0], pair_i, pair_j, n_pairs, hist, prm, frc,
+                            counts, spills, spans, parts[c])  # fmt: skip
     # part 0 receives nothing from other parts: its own counts are complete
     for c in prange(1, n_parts):
         _gather_part(c, n_parts, n_free, frc, counts, spills, spans, parts[c])
@@ -295,39 +284,12 @@ def _evaluate_parts(
 def evaluate_forces(st, prm, ws):
     """Fill `ws.frc` (N, 2) [N] with the contact forces on the free disks, `ws.ev` with the
     evaluation's report, and advance every touched pair's history in `st.pair_hist`."""
-    n_pairs = st.counters[0].n_pairs
     if prm.parts == 1:
-        _evaluate_part(
-            0,
-            1,
-            st.pos,
-            st.top[0],
-            st.pair_i,
-            st.pair_j,
-            n_pairs,
-            st.pair_hist,
-            prm,
-            ws.frc,
-            ws.counts,
-            ws.spills,
-            ws.spans,
-            ws.ev[0],
-        )
+        n_pairs = st.counters[0].n_pairs
+        _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
+                       prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0])  # fmt: skip
     else:
-        _evaluate_parts(
-            st.pos,
-            st.top,
-            st.pair_i,
-            st.pair_j,
-            n_pairs,
-            st.pair_hist,
-            prm,
-            ws.frc,
-            ws.counts,
-            ws.spills,
-            ws.spans,
-            ws.parts,
-        )
+        _evaluate_parts(st, prm, ws)
         _combine_parts(ws.parts, ws.ev[0])
 
 

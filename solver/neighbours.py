@@ -52,17 +52,14 @@ def _insertion_sort(buf, n):
 
 
 @inlined
-def _wall_candidates(i, pos, top, prm, buf, n):
-    """Add the wall disks within d + skin of disk i to the n partners in `buf`; returns the
-    new count, -1 if `buf` is full."""
+def _wall_candidates(xi, yi, reach, pos, top, prm, buf, n):
+    """Add the wall disks within `reach` [m] of a disk at (xi, yi) to the n partners in
+    `buf`; returns the new count, -1 if `buf` is full."""
     n_free = pos.shape[0]
     n_wall = prm.n_wall
     d = prm.d
     period = prm.period
-    reach = d + prm.skin
     reach2 = reach * reach
-    xi = pos[i, 0]
-    yi = pos[i, 1]
     for row in range(2):
         y_row = 0.0 if row == 0 else top.y
         if abs(y_row - yi) >= reach:
@@ -123,7 +120,7 @@ def _candidates(i, pos, top, prm, cell_of, cell_start, cell_disks, nx, ny, buf):
                         return -1
                     buf[n] = j
                     n += 1
-    n = _wall_candidates(i, pos, top[0], prm, buf, n)
+    n = _wall_candidates(xi, yi, reach, pos, top[0], prm, buf, n)
     if n < 0:
         return -1
     _insertion_sort(buf, n)

@@ -1,8 +1,8 @@
 """The names of what a run reports, in output order (plain Python: readers import it
 without the kernels)."""
 
-#: the scalar measurements of one interval
-MEASUREMENTS = (
+#: the thesis's quantities, in table order, and the overlap counting of multi-contacts
+TABLE_COLUMNS = (
     "stress_ratio",
     "multi_stress_ratio",
     "shear_fraction",
@@ -10,6 +10,9 @@ MEASUREMENTS = (
     "multi_contact_time_fraction",
     "multi_overlap_time_fraction",
     "flow_depth_d",
+)
+#: the scalar measurements of one interval: the table's, then the energy balance and counts
+MEASUREMENTS = TABLE_COLUMNS + (
     "energy_input",
     "energy_dissipated",
     "kinetic_energy_change",

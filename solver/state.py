@@ -69,6 +69,35 @@ def all_pairs(n_free: int, n_wall: int) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(ii, dtype=PAIR_DTYPE), np.asarray(jj, dtype=PAIR_DTYPE)
 
 
+def new_state(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    pair_i: np.ndarray,
+    pair_j: np.ndarray,
+    n_pairs: int,
+    top: np.ndarray,
+    n_bins: int,
+) -> SolverState:
+    """A state with these bodies and pair list (capacity len(pair_i), n_pairs of it live),
+    before any force evaluation: no contact history, zero counters and sums."""
+    counters = rec.record(rec.COUNTERS)
+    counters["n_pairs"] = n_pairs
+    return SolverState(
+        pos=pos,
+        vel=vel,
+        acc=np.zeros_like(pos),
+        top=top,
+        clock=rec.record(rec.CLOCK),
+        counters=counters,
+        pair_i=pair_i,
+        pair_j=pair_j,
+        pair_hist=empty_history(len(pair_i)),
+        ref_pos=pos.copy(),
+        sums=rec.record(rec.SUMS),
+        profile=np.zeros(n_bins, dtype=rec.PROFILE),
+    )
+
+
 def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     """The thesis's start: centres (j d, i d), vx = u i / (rows + 1), vy = (-1)^n 0.001 vx.
 
@@ -107,22 +136,7 @@ def initial_state(config: RunConfig) -> SolverState:
     top["y"] = (config.scene.rows + 1 - 0.05) * config.particles.diameter
     top["y_ref"] = np.nan  # forces a list build at the first step
     top["ay"] = -config.drive.gravity
-    counters = rec.record(rec.COUNTERS)
-    counters["n_pairs"] = n_pairs
-    return SolverState(
-        pos=pos,
-        vel=vel,
-        acc=np.zeros((n, 2)),
-        top=top,
-        clock=rec.record(rec.CLOCK),
-        counters=counters,
-        pair_i=pair_i,
-        pair_j=pair_j,
-        pair_hist=empty_history(len(pair_i)),
-        ref_pos=pos.copy(),
-        sums=rec.record(rec.SUMS),
-        profile=np.zeros(config.profile_bins, dtype=rec.PROFILE),
-    )
+    return new_state(pos, vel, pair_i, pair_j, n_pairs, top, config.profile_bins)
 
 
 def _from_columns(columns: np.ndarray, dtype: np.dtype) -> np.ndarray:

@@ -14,9 +14,12 @@ from .jit import inlined
 
 
 @inlined
-def _fixed_step(remaining, prm):
-    """Length of the next fixed step [s]: dt, or what is left to the boundary."""
-    return prm.dt if remaining > prm.dt else remaining
+def _jump_or_step(st, prm, ws, info, t, t_end):
+    """A jump if one is due (returns True and its status), else the length h [s] of the next
+    fixed step: dt, or what is left to the boundary (returns False, OK, h)."""
+    jumped, status = jump_event(st, prm, ws, info, t, t_end)
+    remaining = t_end - t
+    return jumped, status, prm.dt if remaining > prm.dt else remaining
 
 
 @inlined
@@ -26,10 +29,9 @@ def verlet_step(st, prm, ws, info, t_end):
     Returns a status code (codes.OK or a failure noted in `info`).
     """
     t = st.clock[0].t
-    jumped, status = jump_event(st, prm, ws, info, t, t_end)
+    jumped, status, h = _jump_or_step(st, prm, ws, info, t, t_end)
     if jumped:
         return status
-    h = _fixed_step(t_end - t, prm)
     top = st.top[0]
     fx_old = top.fx
     fy_old = top.fy
@@ -80,10 +82,9 @@ def snoflo1988_step(st, prm, ws, info, t_end):
     status = check_evaluation(st, ws, info, t)
     if status != OK:
         return status
-    jumped, status = jump_event(st, prm, ws, info, t, t_end)
+    jumped, status, h = _jump_or_step(st, prm, ws, info, t, t_end)
     if jumped:
         return status
-    h = _fixed_step(t_end - t, prm)
     top = st.top[0]
     y_eval = top.y
     dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(st, prm, h, True, ws.part_sums)

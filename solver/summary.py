@@ -15,17 +15,6 @@ import math
 
 from .outputs import MEASUREMENTS
 
-#: the thesis's quantities, in table order, and the overlap counting of multi-contacts
-TABLE_COLUMNS = (
-    "stress_ratio",
-    "multi_stress_ratio",
-    "shear_fraction",
-    "contact_time_fraction",
-    "multi_contact_time_fraction",
-    "multi_overlap_time_fraction",
-    "flow_depth_d",
-)
-
 
 def mean_and_error(values: list[float]) -> tuple[float, float]:
     """Mean and standard error of the finite values (NaN where undefined)."""

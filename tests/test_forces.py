@@ -9,7 +9,7 @@ from snoflo.solver import records as rec
 from snoflo.solver.forces import evaluate_forces
 from snoflo.solver.jit import kernel
 from snoflo.solver.params import make_params
-from snoflo.solver.state import SolverState, all_pairs, empty_history
+from snoflo.solver.state import all_pairs, empty_history, new_state
 from snoflo.solver.workspace import make_workspace
 
 
@@ -34,22 +34,7 @@ def top_record(y, x=0.0):
 
 def evaluate(pos, top, pi, pj, hist, prm):
     """Forces (N, 2) [N] and the records.EVAL report of one evaluation, as the loop calls it."""
-    counters = rec.record(rec.COUNTERS)
-    counters["n_pairs"] = len(pi)
-    st = SolverState(
-        pos=pos,
-        vel=np.zeros_like(pos),
-        acc=np.zeros_like(pos),
-        top=top,
-        clock=rec.record(rec.CLOCK),
-        counters=counters,
-        pair_i=pi,
-        pair_j=pj,
-        pair_hist=hist,
-        ref_pos=pos.copy(),
-        sums=rec.record(rec.SUMS),
-        profile=np.zeros(1, dtype=rec.PROFILE),
-    )
+    st = new_state(pos, np.zeros_like(pos), pi, pj, len(pi), top, 1)._replace(pair_hist=hist)
     ws = make_workspace(len(pos), prm, len(pi))
     _evaluate_once(st, prm, ws)
     return ws.frc, ws.ev[0]
