@@ -37,7 +37,7 @@ def _first_bad(st, prm, part_sums):
     each part's first bad disk in `part_sums`."""
     if prm.parts == 1:
         return first_bad_disk(0, st.pos.shape[0], st.pos, st.top[0].y)
-    for c in range(part_sums.shape[0]):
+    for c in range(prm.parts):
         if part_sums[c].bad >= 0:
             return part_sums[c].bad
     return -1

@@ -269,7 +269,7 @@ def _evaluate_parts(st, prm, ws):
     pos, top, pair_i, pair_j, hist = st.pos, st.top, st.pair_i, st.pair_j, st.pair_hist
     frc, counts, spills, spans, parts = ws.frc, ws.counts, ws.spills, ws.spans, ws.parts
     n_pairs = st.counters[0].n_pairs
-    n_parts = parts.shape[0]
+    n_parts = prm.parts
     n_free = pos.shape[0]
     for c in prange(n_parts):
         _evaluate_part_call(c, n_parts, pos, top[0], pair_i, pair_j, n_pairs, hist, prm, frc,

@@ -54,7 +54,7 @@ def _move_parts(pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part_s
 
     Each part also notes its first bad disk in part_sums[c].bad.
     """
-    n_parts = part_sums.shape[0]
+    n_parts = prm.parts
     for c in prange(n_parts):
         lo, hi = part_bounds(pos.shape[0], n_parts, c)
         part = part_sums[c]
