@@ -44,7 +44,7 @@ MODES: dict[str, dict[str, dict[str, Any]]] = {
 
 def thesis_table(name: str) -> list[dict]:
     """A thesis table (package data) as rows of floats."""
-    text = resources.files("solver").joinpath(f"data/{name}.csv").read_text()
+    text = resources.files("snoflo.solver").joinpath(f"data/{name}.csv").read_text()
     lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
     return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(lines)]
 

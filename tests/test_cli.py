@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import pytest
@@ -10,13 +11,18 @@ import pytest
 from snoflo.service.cli import main
 from snoflo.solver.outputs import MEASUREMENTS
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def snoflo(*args):
+    """The installed command line, run from a folder outside the repository (so that the
+    repository's own top-level folders cannot stand in for the installed package)."""
     return subprocess.run(
         [sys.executable, "-m", "snoflo.service.cli", *args],
         capture_output=True,
         text=True,
         timeout=600,
+        cwd=Path(sys.executable).parent,
     )
 
 
@@ -80,3 +86,22 @@ def test_collide_and_calibrate_json(capsys):
     assert abs(r["restitution"] - 0.7) < 1e-3
     assert main(["calibrate", "--restitution", "0.7", "--integrator", "snoflo1988", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["k_ratio"] == pytest.approx(0.45, abs=0.003)
+
+
+def test_the_readme_main_job_runs_the_thesis_sweep(tmp_path):
+    """`snoflo demo` as the README runs it (shortened runs): the table-1 sweep through the
+    service, the comparison with the thesis, the table and the plots."""
+    out = tmp_path / "demo-output"
+    done = snoflo("demo", "--duration", "0.02", "--workers", "2", "--out", str(out))
+    assert done.returncode == 0, done.stderr[-3000:]
+    thesis_rows = [
+        line
+        for line in (ROOT / "solver/data/thesis-table1.csv").read_text().splitlines()
+        if line[:1].isdigit()
+    ]
+    table = (out / "table1.md").read_text().splitlines()
+    assert len([line for line in table if line.startswith("| ")]) == len(thesis_rows) + 1
+    assert "S/N" in done.stdout.splitlines()[0]
+    n = len(thesis_rows)
+    assert f"{n} runs in" in done.stderr and f"{{'completed': {n}}}" in done.stderr
+    assert sorted(p.name for p in out.glob("table1_*.png"))
