@@ -13,6 +13,8 @@ import copy
 import time
 from pathlib import Path
 
+import numpy as np
+
 from snoflo.solver.config import RunConfig
 from snoflo.solver.failures import SolverFailure
 from snoflo.solver.measure import profile_centres
@@ -23,7 +25,7 @@ from .background import OrderedWriter
 from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest
 from .results import ResultsFile
 from .rundir import package_version, read_config, write_config
-from .trajectory import TrajectoryWriter
+from .trajectory import TrajectoryWriter, wall_positions
 
 
 class RunDirectoryError(ValueError):
@@ -50,7 +52,7 @@ class _DirectoryRun:
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.run.snapshot_every is not None:
             self.trajectory = TrajectoryWriter(
-                run_dir, config.n_free, package_version(), self.frames
+                run_dir, config.n_free, config.scene.width, package_version(), self.frames
             )
             if ckpt is None:
                 self._snapshot()
@@ -103,17 +105,14 @@ class _DirectoryRun:
         if self.trajectory is None:
             raise RuntimeError("a snapshot of a run without snapshot_every")
         s, prm = self.sim.state, self.sim.params
+        top = s.top[0]
+        walls = wall_positions(prm.n_wall, prm.d, prm.period, prm.x_floor, top["x"], top["y"])
+        wall_vel = np.zeros_like(walls)
+        wall_vel[prm.n_wall :] = (prm.u, top["vy"])
         self.frames += 1
-        self.writer.submit(
-            self.trajectory.append,
-            int(s.counters[0]["steps"]),
-            self.sim.time,
-            s.pos.copy(),
-            s.vel.copy(),
-            prm.period,
-            float(s.top[0]["y"]),
-            prm.d,
-        )
+        self.writer.submit(self.trajectory.append, int(s.counters[0]["steps"]), self.sim.time,
+                           s.pos.copy(), s.vel.copy(), walls, wall_vel, prm.period,
+                           float(top["y"]), float(top["x"]), prm.d)  # fmt: skip
 
     def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
         if boundary.snapshot and self.trajectory is not None:

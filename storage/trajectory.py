@@ -1,18 +1,31 @@
 """Particle snapshots in the H5MD layout (de Buyl, Colberg & Hoefling 2014, H5MD 1.1).
 
 trajectory.h5
-  h5md/                 attrs version = [1, 1]; author/ (name), creator/ (name, version)
-  particles/disks/box   attrs dimension = 3, boundary = [periodic, none, none]
-    edges/              step (n,), time (n,) [s], value (n, 3) [m]: L, y_top, d
-  particles/disks/position/   step, time, value (n, N, 3) [m], z = 0
-  particles/disks/velocity/   step, time, value (n, N, 3) [m/s]
-  observables/top_y/          step, time, value (n,) [m]
-  snoflo/committed_frames     (1,) frames whose every dataset is complete
+  h5md/                    attrs version = [1, 1]; author/ (name), creator/ (name, version);
+                           modules/units/ (version = [1, 0], system = "SI")
+  particles/disks/         the free disks
+    box/                   attrs dimension = 3, boundary = [periodic, none, none]
+      edges/               step (n,), time (n,) [s], value (n, 3) [nm]: L, y_top, d
+    position/              step, time, value (n, N, 3) [nm], z = 0
+    velocity/              step, time, value (n, N, 3) [nm ns-1 = m s-1], z = 0
+    species                (N,) 0
+  particles/walls/         the floor row (species 1) and the top block's row (species 2)
+    box/edges              a link to particles/disks/box/edges
+    position/              step, time, value (n, 2W, 3) [nm]
+    velocity/              step, time, value (n, 2W, 3) [nm ns-1]: 0, or (u, vy_top)
+    species                (2W,) 1 (floor), 2 (top block)
+  observables/top_y/       step, time, value (n,) [nm]  height of the top row
+  observables/top_x/       step, time, value (n,) [nm]  shift of the top row, in [0, L)
+  snoflo/committed_frames  (1,) frames whose every dataset is complete
 
-Positions are written as 3-D with z = 0 (readers such as MDAnalysis reject 2-D boxes). The
-file is written in SWMR mode, so a crash leaves it readable (by SWMR readers) up to the last
-flush; only committed frames count, and a resume rewrites the file with exactly the frames
-its checkpoint had.
+Every time-dependent value and time carries its `unit` (H5MD's units module). Lengths are in
+nm, not m: MDAnalysis, the common reader, converts nm but not m; nm ns-1 is m s-1. Positions
+are 3-D with z = 0 (readers reject 2-D boxes). The file is written in SWMR mode, so a crash
+leaves it readable (by SWMR readers) up to the last flush; only committed frames count, and
+a resume rewrites the file with exactly the frames its checkpoint had.
+
+Files of 0.1.x (layout 1) hold the free disks only, in m, without units; a resume converts
+their frames (the walls of those frames: the floor exactly, the top row's x unknown, NaN).
 """
 
 from __future__ import annotations
@@ -26,61 +39,120 @@ import numpy as np
 from .atomic import atomic_path
 
 TRAJECTORY_NAME = "trajectory.h5"
-_GROUPS = (
-    "particles/disks/box/edges",
-    "particles/disks/position",
-    "particles/disks/velocity",
-    "observables/top_y",
+LAYOUT = 2
+#: lengths are stored in nm (MDAnalysis converts nm, not m) [nm per m]
+NM_PER_M = 1e9
+LENGTH_UNIT, VELOCITY_UNIT, TIME_UNIT = "nm", "nm ns-1", "s"
+SPECIES_DISK, SPECIES_FLOOR, SPECIES_TOP = 0, 1, 2
+#: every time-dependent element: (path, unit of its value, whether the value is a length)
+ELEMENTS = (
+    ("particles/disks/box/edges", LENGTH_UNIT),
+    ("particles/disks/position", LENGTH_UNIT),
+    ("particles/disks/velocity", VELOCITY_UNIT),
+    ("particles/walls/position", LENGTH_UNIT),
+    ("particles/walls/velocity", VELOCITY_UNIT),
+    ("observables/top_y", LENGTH_UNIT),
+    ("observables/top_x", LENGTH_UNIT),
 )
 
 
-def _element(f, path, shape, dtype=np.float64):
+def wall_positions(n_wall: int, d: float, period: float, x_floor: float, top_x: float,
+                   y_top: float) -> np.ndarray:  # fmt: skip
+    """Centres (2W, 2) [m] of the floor row (ids 0..W-1) and the top row (W..2W-1)."""
+    x = (np.arange(n_wall) + 0.5) * d
+    floor = np.column_stack([np.mod(x + x_floor, period), np.zeros(n_wall)])
+    top = np.column_stack([np.mod(x + top_x, period), np.full(n_wall, y_top)])
+    return np.vstack([floor, top])
+
+
+def _element(f, path, shape, unit):
     g = f.create_group(path)
     g.create_dataset("step", shape=(0,), maxshape=(None,), dtype=np.int64, chunks=(256,))
-    g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(256,))
-    g.create_dataset(
-        "value",
-        shape=(0, *shape),
-        maxshape=(None, *shape),
-        dtype=dtype,
-        chunks=(max(1, min(256, 2**20 // max(1, int(np.prod(shape)) * 8))), *shape),
-    )
+    time = g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(256,))
+    time.attrs["unit"] = TIME_UNIT
+    rows = max(1, min(256, 2**20 // max(1, int(np.prod(shape)) * 8)))
+    value = g.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape),
+                             dtype=np.float64, chunks=(rows, *shape))  # fmt: skip
+    value.attrs["unit"] = unit
 
 
-def _create(path: Path, n_free: int, version: str) -> None:
+def _create(path: Path, n_free: int, n_wall: int, version: str) -> None:
     with h5py.File(path, "w", libver="latest") as f:
-        f.create_group("h5md").attrs["version"] = np.array([1, 1])
-        f["h5md"].create_group("author").attrs["name"] = getpass.getuser()
-        creator = f["h5md"].create_group("creator")
+        h5md = f.create_group("h5md")
+        h5md.attrs["version"] = np.array([1, 1])
+        h5md.create_group("author").attrs["name"] = getpass.getuser()
+        creator = h5md.create_group("creator")
         creator.attrs["name"] = "snoflo"
         creator.attrs["version"] = version
+        units = h5md.create_group("modules/units")
+        units.attrs["version"] = np.array([1, 0])
+        units.attrs["system"] = "SI"
         box = f.create_group("particles/disks/box")
         box.attrs["dimension"] = 3
         box.attrs["boundary"] = np.array([b"periodic", b"none", b"none"])
-        _element(f, "particles/disks/box/edges", (3,))
-        _element(f, "particles/disks/position", (n_free, 3))
-        _element(f, "particles/disks/velocity", (n_free, 3))
-        _element(f, "observables/top_y", ())
+        shapes = {"particles/disks/box/edges": (3,), "particles/disks/position": (n_free, 3),
+                  "particles/disks/velocity": (n_free, 3), "particles/walls/position":
+                  (2 * n_wall, 3), "particles/walls/velocity": (2 * n_wall, 3),
+                  "observables/top_y": (), "observables/top_x": ()}  # fmt: skip
+        for path_, unit in ELEMENTS:
+            _element(f, path_, shapes[path_], unit)
+        walls = f["particles/walls"].create_group("box")
+        for name, value in box.attrs.items():
+            walls.attrs[name] = value
+        walls["edges"] = f["particles/disks/box/edges"]  # a hard link: one box for both
+        f["particles/disks/species"] = np.full(n_free, SPECIES_DISK, dtype=np.int32)
+        f["particles/walls/species"] = np.repeat(
+            np.array([SPECIES_FLOOR, SPECIES_TOP], dtype=np.int32), n_wall
+        )
         f.create_dataset("snoflo/committed_frames", data=np.zeros(1, dtype=np.int64))
+        f["snoflo"].attrs["layout"] = LAYOUT
 
 
-def _rebuild(path: Path, n_free: int, version: str, frames: int) -> None:
-    """Replace the file by a clean copy of its first `frames` frames.
+def _frames_of_layout_1(src, frames: int, n_wall: int) -> dict[str, np.ndarray]:
+    """The first `frames` frames of a 0.1.x file (m, free disks only) in this layout."""
+    edges = src["particles/disks/box/edges/value"][:frames] * NM_PER_M
+    period, y_top, d = edges[:, 0], edges[:, 1], edges[:, 2]
+    walls = np.full((frames, 2 * n_wall, 3), np.nan)
+    for k in range(frames):
+        walls[k, :, :2] = wall_positions(n_wall, d[k], period[k], 0.0, 0.0, y_top[k])
+        walls[k, n_wall:, 0] = np.nan  # the top row's shift was not stored
+    walls[:, :, 2] = 0.0
+    wall_vel = np.full((frames, 2 * n_wall, 3), np.nan)
+    wall_vel[:, :n_wall] = 0.0
+    return {
+        "particles/disks/box/edges": edges,
+        "particles/disks/position": src["particles/disks/position/value"][:frames] * NM_PER_M,
+        "particles/disks/velocity": src["particles/disks/velocity/value"][:frames],
+        "particles/walls/position": walls,
+        "particles/walls/velocity": wall_vel,
+        "observables/top_y": src["observables/top_y/value"][:frames] * NM_PER_M,
+        "observables/top_x": np.full(frames, np.nan),
+    }
+
+
+def _rebuild(path: Path, n_free: int, n_wall: int, version: str, frames: int) -> None:
+    """Replace the file by a clean copy of its first `frames` frames (in this layout).
 
     A writer killed in SWMR mode leaves the file flagged as open; SWMR readers still read it,
     so the committed frames are copied into a fresh file that replaces it atomically.
     """
     with atomic_path(path) as tmp:
-        _create(tmp, n_free, version)
+        _create(tmp, n_free, n_wall, version)
         with h5py.File(path, "r", libver="latest", swmr=True) as src, h5py.File(tmp, "a") as dst:
             available = int(src["snoflo/committed_frames"][0])
             if available < frames:
                 raise RuntimeError(
                     f"{path} has {available} committed frames, the checkpoint expects {frames}"
                 )
-            for group in _GROUPS:
+            old = src["snoflo"].attrs.get("layout", 1) == 1
+            values = _frames_of_layout_1(src, frames, n_wall) if old else {}
+            clock = src["particles/disks/position"]
+            for group, _ in ELEMENTS:
                 for name in ("step", "time", "value"):
-                    data = src[f"{group}/{name}"][:frames]
+                    if name == "value":
+                        data = values[group] if old else src[f"{group}/value"][:frames]
+                    else:
+                        data = (clock if old else src[group])[name][:frames]
                     ds = dst[f"{group}/{name}"]
                     ds.resize(frames, axis=0)
                     ds[:] = data
@@ -90,36 +162,37 @@ def _rebuild(path: Path, n_free: int, version: str, frames: int) -> None:
 class TrajectoryWriter:
     """Appends snapshots; open for the length of a run, closed (and resumable) after it."""
 
-    def __init__(self, run_dir: Path, n_free: int, version: str, committed: int = 0):
+    def __init__(self, run_dir: Path, n_free: int, n_wall: int, version: str, committed: int = 0):
         """Open (or create) the file holding exactly `committed` frames (the checkpoint's)."""
         path = Path(run_dir) / TRAJECTORY_NAME
         if path.exists():
-            _rebuild(path, n_free, version, committed)
+            _rebuild(path, n_free, n_wall, version, committed)
         else:
             if committed:
                 raise RuntimeError(f"{path} is missing {committed} committed frames")
-            _create(path, n_free, version)
+            _create(path, n_free, n_wall, version)
         self.file = h5py.File(path, "a", libver="latest")
         self.frames = committed
         self.file.swmr_mode = True
 
-    def append(
-        self,
-        step: int,
-        time: float,
-        pos: np.ndarray,
-        vel: np.ndarray,
-        period: float,
-        y_top: float,
-        d: float,
-    ) -> None:
-        """Write one frame and flush it; the frame counts once the counter is bumped."""
+    def append(self, step: int, time: float, pos: np.ndarray, vel: np.ndarray,
+               walls: np.ndarray, wall_vel: np.ndarray, period: float, y_top: float,
+               top_x: float, d: float) -> None:  # fmt: skip
+        """Write one frame (SI arguments: m, m/s; walls (2W, 2)) and flush it; the frame
+        counts once the counter is bumped."""
         n = self.frames
+
+        def flat3(xy: np.ndarray, scale: float) -> np.ndarray:
+            return np.column_stack([xy * scale, np.zeros(len(xy))])
+
         values = {
-            "particles/disks/box/edges": np.array([period, y_top, d]),
-            "particles/disks/position": np.column_stack([pos, np.zeros(len(pos))]),
-            "particles/disks/velocity": np.column_stack([vel, np.zeros(len(vel))]),
-            "observables/top_y": y_top,
+            "particles/disks/box/edges": np.array([period, y_top, d]) * NM_PER_M,
+            "particles/disks/position": flat3(pos, NM_PER_M),
+            "particles/disks/velocity": flat3(vel, 1.0),
+            "particles/walls/position": flat3(walls, NM_PER_M),
+            "particles/walls/velocity": flat3(wall_vel, 1.0),
+            "observables/top_y": y_top * NM_PER_M,
+            "observables/top_x": top_x * NM_PER_M,
         }
         for group, value in values.items():
             for name, data in (("step", step), ("time", time), ("value", value)):

@@ -274,5 +274,5 @@ def test_h5md_snapshots_open_in_mdanalysis(reference):
     for k, ts in enumerate(u.trajectory):
         np.testing.assert_allclose(ts.positions, pos[k], rtol=1e-6)  # MDAnalysis keeps float32
         np.testing.assert_allclose(ts.dimensions[:3], edges[k], rtol=1e-6)
-    assert np.all(pos[:, :, 2] == 0) and edges[0][0] == pytest.approx(0.004)
-    np.testing.assert_array_equal(pos[-1][:, :2], final_state(reference).pos)
+    assert np.all(pos[:, :, 2] == 0) and edges[0][0] == pytest.approx(4e6)  # 4 mm in nm
+    np.testing.assert_allclose(pos[-1][:, :2], final_state(reference).pos * 1e9, rtol=1e-15)
