@@ -176,6 +176,54 @@ def _cmd_warmup(args) -> int:
     return 0
 
 
+def _window(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    x0, sep, x1 = text.partition(":")
+    if not sep:
+        raise ValueError(f"--window is X0:X1 in disk diameters, not {text!r}")
+    return float(x0), float(x1)
+
+
+def _cmd_render(args) -> int:
+    from .render import render
+
+    paths = render(Path(args.dir), Path(args.out or Path(args.dir) / "frames"), args.every,
+                   args.color, args.format, _window(args.window))  # fmt: skip
+    print(f"wrote {len(paths)} frames into {paths[0].parent if paths else args.out}")
+    return 0
+
+
+def _cmd_film(args) -> int:
+    from .render import film
+
+    writer = film(Path(args.dir), Path(args.output), args.fps, args.every, args.color,
+                  _window(args.window))  # fmt: skip
+    print(f"wrote {args.output} with the {writer} writer")
+    return 0
+
+
+def _picture_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dir", help="run directory with snapshots (run.snapshot_every)")
+    p.add_argument("--every", type=int, default=1, help="every K-th snapshot")
+    p.add_argument("--color", choices=["speed", "height", "none"], default="speed",
+                   help="speed relative to the local mean flow, height, or one colour")  # fmt: skip
+    p.add_argument("--window", help="crop x to X0:X1 disk diameters (large cells)")
+
+
+def _add_picture_commands(sub) -> None:
+    p = sub.add_parser("render", help="pictures of the particle field from the snapshots")
+    _picture_options(p)
+    p.add_argument("--format", choices=["png", "svg"], default="png")
+    p.add_argument("--out", help="folder for the frames (default: DIR/frames)")
+    p.set_defaults(func=_cmd_render)
+    p = sub.add_parser("film", help="a film of the snapshots (.gif, or .mp4 with ffmpeg)")
+    _picture_options(p)
+    p.add_argument("-o", "--output", required=True, help="run.gif or run.mp4")
+    p.add_argument("--fps", type=int, default=10, help="frames per second of the film")
+    p.set_defaults(func=_cmd_film)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="snoflo", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -255,6 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     _collision_options(p)
     p.add_argument("--restitution", type=float, required=True, help="wanted e")
     p.set_defaults(func=_cmd_calibrate)
+    _add_picture_commands(sub)
     return parser
 
 
@@ -276,7 +325,7 @@ def main(argv: list[str] | None = None) -> int:
         ]
         print("snoflo: invalid config:\n" + "\n".join(lines), file=sys.stderr)
         return 2
-    except (ValueError, FileNotFoundError, RuntimeError) as err:
+    except (ValueError, FileNotFoundError, RuntimeError, IndexError) as err:
         print(f"snoflo: {err}", file=sys.stderr)
         return 2
 

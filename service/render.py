@@ -1,0 +1,205 @@
+"""Pictures of the particle field from a run's H5MD snapshots, and films of them.
+
+What the 1988 program's GRAPH option drew: every disk within or touching the cell, the
+images of disks crossing the periodic boundary at both sides, the floor row and the top
+block's row apart from the free disks, the cell's width marked. The free disks are coloured
+by their speed relative to the local mean flow (the mean vx of their height band), by height,
+or not at all. Disks are drawn as one EllipseCollection per kind, so 10^5 disks take one
+draw call, not one patch each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from snoflo.storage.trajectory import NM_PER_M, TRAJECTORY_NAME
+
+COLOURINGS = ("speed", "height", "none")
+FLOOR_COLOUR, BLOCK_COLOUR, DISK_COLOUR = "#555555", "#8b1a1a", "#c8a165"
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One snapshot in SI units: free disks (N, 2) [m], velocities (N, 2) [m/s], wall rows
+    (2W, 2) [m] (floor first; NaN where unknown), cell period L, top height, diameter [m]."""
+
+    index: int
+    count: int
+    time: float
+    pos: np.ndarray
+    vel: np.ndarray
+    walls: np.ndarray
+    period: float
+    y_top: float
+    d: float
+
+
+def _open(run_dir: Path) -> h5py.File:
+    path = Path(run_dir) / TRAJECTORY_NAME
+    if not path.exists():
+        raise FileNotFoundError(f"{run_dir} has no snapshots (a run writes them with "
+                                "run.snapshot_every)")  # fmt: skip
+    return h5py.File(path, "r", libver="latest", swmr=True)
+
+
+def frame_times(run_dir: Path) -> list[float]:
+    """Simulated time [s] of every committed snapshot of a run."""
+    with _open(run_dir) as f:
+        n = int(f["snoflo/committed_frames"][0])
+        return [float(t) for t in f["particles/disks/position/time"][:n]]
+
+
+def read_frame(run_dir: Path, index: int) -> Frame:
+    """Snapshot `index` (negative: from the end) of a run's trajectory.h5."""
+    with _open(run_dir) as f:
+        n = int(f["snoflo/committed_frames"][0])
+        k = index + n if index < 0 else index
+        if not 0 <= k < n:
+            raise IndexError(f"frame {index} of a trajectory with {n} committed frames")
+        scale = 1.0 / NM_PER_M if "unit" in f["particles/disks/position/value"].attrs else 1.0
+        pos = f["particles/disks/position/value"][k][:, :2] * scale
+        vel = f["particles/disks/velocity/value"][k][:, :2]
+        period, y_top, d = f["particles/disks/box/edges/value"][k] * scale
+        if "particles/walls" in f:
+            walls = f["particles/walls/position/value"][k][:, :2] * scale
+        else:  # a 0.1.x file: the floor is known, the top row's shift is not
+            n_wall = int(round(period / d))
+            x = (np.arange(n_wall) + 0.5) * d
+            floor = np.column_stack([x, np.zeros(n_wall)])
+            top = np.column_stack([np.full(n_wall, np.nan), np.full(n_wall, y_top)])
+            walls = np.vstack([floor, top])
+        time = float(f["particles/disks/position/time"][k])
+    return Frame(k, n, time, pos, vel, walls, float(period), float(y_top), float(d))
+
+
+def periodic_images(xy: np.ndarray, period: float, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centres to draw: every disk, plus its image one period over when it lies within
+    `reach` of a side. Returns (centres (M, 2), index of the disk each centre shows)."""
+    idx = np.arange(len(xy))
+    left = xy[:, 0] < reach
+    right = xy[:, 0] > period - reach
+    centres = np.vstack([xy, xy[left] + [period, 0.0], xy[right] - [period, 0.0]])
+    return centres, np.concatenate([idx, idx[left], idx[right]])
+
+
+def disk_colours(frame: Frame, colour: str) -> np.ndarray | None:
+    """The value each free disk is coloured by: its speed relative to the mean vx of its
+    height band (one diameter) [m/s], its height [d], or None for one colour."""
+    if colour == "none":
+        return None
+    if colour == "height":
+        return frame.pos[:, 1] / frame.d
+    band = np.floor(frame.pos[:, 1] / frame.d).astype(int)
+    band -= band.min()
+    counts = np.bincount(band)
+    mean_vx = np.bincount(band, weights=frame.vel[:, 0]) / np.maximum(counts, 1)
+    relative = frame.vel - np.column_stack([mean_vx[band], np.zeros(len(band))])
+    return np.hypot(relative[:, 0], relative[:, 1])
+
+
+def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None = None,
+         width_in: float = 8.0):  # fmt: skip
+    """The figure of one frame (matplotlib, Agg). `window` crops x to (x0, x1) [d]."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection
+
+    if colour not in COLOURINGS:
+        raise ValueError(f"colour must be one of {', '.join(COLOURINGS)}, not {colour!r}")
+    d, period = frame.d, frame.period
+    x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
+    y0, y1 = -0.6 * d, frame.y_top + 0.6 * d
+    fig, ax = plt.subplots(figsize=(width_in, width_in * (y1 - y0) / (x1 - x0) + 0.8))
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    reach = 0.5 * d
+    values = disk_colours(frame, colour)
+    centres, shown = periodic_images(frame.pos, period, reach)
+    disks = EllipseCollection(np.full(len(centres), d), np.full(len(centres), d), 0.0,
+                              units="xy", offsets=centres, offset_transform=ax.transData,
+                              edgecolors="black", linewidths=0.3, gid="free-disks")  # fmt: skip
+    if values is None:
+        disks.set_facecolor(DISK_COLOUR)
+    else:
+        disks.set_array(values[shown])
+        disks.set_cmap("viridis")
+        label = "|v - <vx>(y)| [m/s]" if colour == "speed" else "height [d]"
+        fig.colorbar(disks, ax=ax, shrink=0.8, label=label)
+    ax.add_collection(disks)
+    n_wall = len(frame.walls) // 2
+    for rows, face, gid in ((frame.walls[:n_wall], FLOOR_COLOUR, "floor"),
+                            (frame.walls[n_wall:], BLOCK_COLOUR, "top-block")):  # fmt: skip
+        known = rows[np.isfinite(rows).all(axis=1)]
+        at, _ = periodic_images(known, period, reach)
+        rows_drawn = EllipseCollection(np.full(len(at), d), np.full(len(at), d), 0.0,
+                                       units="xy", offsets=at, offset_transform=ax.transData,
+                                       facecolors=face, edgecolors="black", linewidths=0.3,
+                                       gid=gid)  # fmt: skip
+        ax.add_collection(rows_drawn)
+    for x in (0.0, period):  # the cell's width
+        ax.axvline(x, color="crimson", lw=0.8, ls="--")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"frame {frame.index + 1}/{frame.count}   t = {frame.time:.6g} s")
+    fig.tight_layout()
+    return fig, ax
+
+
+def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
+           fmt: str = "png", window: tuple[float, float] | None = None) -> list[Path]:  # fmt: skip
+    """Write every `every`-th frame of a run as frame-NNNNN.png (or .svg); returns the paths."""
+    import matplotlib.pyplot as plt
+
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"format must be png or svg, not {fmt!r}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for k in range(0, len(frame_times(run_dir)), max(1, every)):
+        fig, _ = draw(read_frame(run_dir, k), colour, window)
+        path = out_dir / f"frame-{k:05d}.{fmt}"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = "speed",
+         window: tuple[float, float] | None = None) -> str:  # fmt: skip
+    """Write a film of the run's frames (.gif with Pillow, .mp4 with ffmpeg); returns the
+    writer used."""
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import AbstractMovieWriter, FFMpegWriter, PillowWriter
+
+    out = Path(out)
+    writer: AbstractMovieWriter
+    if out.suffix == ".gif":
+        writer, name = PillowWriter(fps=fps), "pillow"
+    elif out.suffix == ".mp4":
+        if not FFMpegWriter.isAvailable():
+            raise RuntimeError("an .mp4 film needs ffmpeg (apt-get install ffmpeg); "
+                               "write a .gif instead")  # fmt: skip
+        writer, name = FFMpegWriter(fps=fps), "ffmpeg"
+    else:
+        raise ValueError(f"a film is written as .gif or .mp4, not {out.suffix or out.name!r}")
+    indices = list(range(0, len(frame_times(run_dir)), max(1, every)))
+    if not indices:
+        raise ValueError(f"{run_dir} has no snapshots (set run.snapshot_every)")
+    first, _ = draw(read_frame(run_dir, indices[0]), colour, window)
+    size, dpi = first.get_size_inches(), 80
+    plt.close(first)
+    with writer.saving(plt.figure(figsize=size), str(out), dpi):
+        for k in indices:
+            fig, _ = draw(read_frame(run_dir, k), colour, window, width_in=size[0])
+            fig.set_size_inches(size)
+            writer.fig = fig
+            writer.grab_frame()
+            plt.close(fig)
+    return name
