@@ -189,7 +189,7 @@ def _cmd_render(args) -> int:
     from .render import render
 
     paths = render(Path(args.dir), Path(args.out or Path(args.dir) / "frames"), args.every,
-                   args.color, args.format, _window(args.window))  # fmt: skip
+                   args.color, args.format, _window(args.window), args.forces)  # fmt: skip
     print(f"wrote {len(paths)} frames into {paths[0].parent if paths else args.out}")
     return 0
 
@@ -198,7 +198,7 @@ def _cmd_film(args) -> int:
     from .render import film
 
     writer = film(Path(args.dir), Path(args.output), args.fps, args.every, args.color,
-                  _window(args.window))  # fmt: skip
+                  _window(args.window), args.forces)  # fmt: skip
     print(f"wrote {args.output} with the {writer} writer")
     return 0
 
@@ -209,6 +209,8 @@ def _picture_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--color", choices=["speed", "height", "none"], default="speed",
                    help="speed relative to the local mean flow, height, or one colour")  # fmt: skip
     p.add_argument("--window", help="crop x to X0:X1 disk diameters (large cells)")
+    p.add_argument("--forces", action="store_true",
+                   help="force chains: one line per contact, width by its force")  # fmt: skip
 
 
 def _add_picture_commands(sub) -> None:

@@ -36,6 +36,8 @@ class Frame:
     period: float
     y_top: float
     d: float
+    #: the pairs in contact (i, j, normal force [N]); j >= N is wall j - N; None: unknown
+    contacts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
 
 def _open(run_dir: Path) -> h5py.File:
@@ -73,7 +75,12 @@ def read_frame(run_dir: Path, index: int) -> Frame:
             top = np.column_stack([np.full(n_wall, np.nan), np.full(n_wall, y_top)])
             walls = np.vstack([floor, top])
         time = float(f["particles/disks/position/time"][k])
-    return Frame(k, n, time, pos, vel, walls, float(period), float(y_top), float(d))
+        contacts = None
+        group = f.get("snoflo/contacts")
+        if group is not None and k >= group.attrs["from_frame"]:
+            lo, hi = group["offset"][k : k + 2]
+            contacts = tuple(group[name][lo:hi] for name in ("i", "j", "force"))
+    return Frame(k, n, time, pos, vel, walls, float(period), float(y_top), float(d), contacts)
 
 
 def periodic_images(xy: np.ndarray, period: float, reach: float) -> tuple[np.ndarray, np.ndarray]:
@@ -101,9 +108,32 @@ def disk_colours(frame: Frame, colour: str) -> np.ndarray | None:
     return np.hypot(relative[:, 0], relative[:, 1])
 
 
+def force_chains(frame: Frame, max_width: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
+    """Segments (M, 2, 2) [m] between the centres of the pairs in contact, by the minimum
+    image, with a copy shifted one period where a segment crosses a side; their line widths
+    [pt], max_width for the largest force, proportional to the force."""
+    if frame.contacts is None:
+        raise ValueError(f"frame {frame.index} has no contact forces (its file predates them)")
+    i, j, force = frame.contacts
+    n_free = len(frame.pos)
+    start = frame.pos[i]
+    partner = np.where((j < n_free)[:, None], frame.pos[np.minimum(j, n_free - 1)],
+                       frame.walls[np.maximum(j - n_free, 0)])  # fmt: skip
+    dx = partner[:, 0] - start[:, 0]
+    dx -= frame.period * np.round(dx / frame.period)
+    end = np.column_stack([start[:, 0] + dx, partner[:, 1]])
+    segments = np.stack([start, end], axis=1)
+    widths = max_width * force / force.max() if len(force) else force
+    outside = (end[:, 0] < 0.0) | (end[:, 0] >= frame.period)
+    shift = np.where(end[outside, 0] < 0.0, frame.period, -frame.period)
+    copies = segments[outside] + np.stack([shift, np.zeros_like(shift)], axis=1)[:, None, :]
+    return np.concatenate([segments, copies]), np.concatenate([widths, widths[outside]])
+
+
 def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None = None,
-         width_in: float = 8.0):  # fmt: skip
-    """The figure of one frame (matplotlib, Agg). `window` crops x to (x0, x1) [d]."""
+         width_in: float = 8.0, forces: bool = False):  # fmt: skip
+    """The figure of one frame (matplotlib, Agg). `window` crops x to (x0, x1) [d];
+    `forces` draws the force chains over the disks."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -143,6 +173,12 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
                                        facecolors=face, edgecolors="black", linewidths=0.3,
                                        gid=gid)  # fmt: skip
         ax.add_collection(rows_drawn)
+    if forces:
+        from matplotlib.collections import LineCollection
+
+        segments, widths = force_chains(frame)
+        ax.add_collection(LineCollection(segments, linewidths=widths, colors="crimson",
+                                         capstyle="round", gid="force-chains"))  # fmt: skip
     for x in (0.0, period):  # the cell's width
         ax.axvline(x, color="crimson", lw=0.8, ls="--")
     ax.set_xlabel("x [m]")
@@ -153,7 +189,8 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
 
 
 def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
-           fmt: str = "png", window: tuple[float, float] | None = None) -> list[Path]:  # fmt: skip
+           fmt: str = "png", window: tuple[float, float] | None = None,
+           forces: bool = False) -> list[Path]:  # fmt: skip
     """Write every `every`-th frame of a run as frame-NNNNN.png (or .svg); returns the paths."""
     import matplotlib.pyplot as plt
 
@@ -163,7 +200,7 @@ def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for k in range(0, len(frame_times(run_dir)), max(1, every)):
-        fig, _ = draw(read_frame(run_dir, k), colour, window)
+        fig, _ = draw(read_frame(run_dir, k), colour, window, forces=forces)
         path = out_dir / f"frame-{k:05d}.{fmt}"
         fig.savefig(path, dpi=110)
         plt.close(fig)
@@ -172,7 +209,7 @@ def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
 
 
 def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = "speed",
-         window: tuple[float, float] | None = None) -> str:  # fmt: skip
+         window: tuple[float, float] | None = None, forces: bool = False) -> str:  # fmt: skip
     """Write a film of the run's frames (.gif with Pillow, .mp4 with ffmpeg); returns the
     writer used."""
     import matplotlib.pyplot as plt
@@ -192,12 +229,12 @@ def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = 
     indices = list(range(0, len(frame_times(run_dir)), max(1, every)))
     if not indices:
         raise ValueError(f"{run_dir} has no snapshots (set run.snapshot_every)")
-    first, _ = draw(read_frame(run_dir, indices[0]), colour, window)
+    first, _ = draw(read_frame(run_dir, indices[0]), colour, window, forces=forces)
     size, dpi = first.get_size_inches(), 80
     plt.close(first)
     with writer.saving(plt.figure(figsize=size), str(out), dpi):
         for k in indices:
-            fig, _ = draw(read_frame(run_dir, k), colour, window, width_in=size[0])
+            fig, _ = draw(read_frame(run_dir, k), colour, window, size[0], forces)
             fig.set_size_inches(size)
             writer.fig = fig
             writer.grab_frame()

@@ -109,10 +109,15 @@ class _DirectoryRun:
         walls = wall_positions(prm.n_wall, prm.d, prm.period, prm.x_floor, top["x"], top["y"])
         wall_vel = np.zeros_like(walls)
         wall_vel[prm.n_wall :] = (prm.u, top["vy"])
+        listed = slice(0, s.n_pairs)
+        force = s.pair_hist["f"][listed]
+        touching = force > 0.0
+        contacts = (s.pair_i[listed][touching].copy(), s.pair_j[listed][touching].copy(),
+                    force[touching].copy())  # fmt: skip
         self.frames += 1
         self.writer.submit(self.trajectory.append, int(s.counters[0]["steps"]), self.sim.time,
                            s.pos.copy(), s.vel.copy(), walls, wall_vel, prm.period,
-                           float(top["y"]), float(top["x"]), prm.d)  # fmt: skip
+                           float(top["y"]), float(top["x"]), prm.d, contacts)  # fmt: skip
 
     def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
         if boundary.snapshot and self.trajectory is not None:

@@ -17,6 +17,9 @@ trajectory.h5
   observables/top_y/       step, time, value (n,) [nm]  height of the top row
   observables/top_x/       step, time, value (n,) [nm]  shift of the top row, in [0, L)
   snoflo/committed_frames  (1,) frames whose every dataset is complete
+  snoflo/contacts/         the pairs in contact at each frame, frame k in [offset[k], offset[k+1]):
+    offset (n + 1,), i, j (int32: a free disk i; j < N a free disk, else wall j - N),
+    force [N] (the normal force at the last evaluation); attrs from_frame (earlier: unknown)
 
 Every time-dependent value and time carries its `unit` (H5MD's units module). Lengths are in
 nm, not m: MDAnalysis, the common reader, converts nm but not m; nm ns-1 is m s-1. Positions
@@ -106,6 +109,14 @@ def _create(path: Path, n_free: int, n_wall: int, version: str) -> None:
         )
         f.create_dataset("snoflo/committed_frames", data=np.zeros(1, dtype=np.int64))
         f["snoflo"].attrs["layout"] = LAYOUT
+        contacts = f.create_group("snoflo/contacts")
+        contacts.attrs["from_frame"] = 0
+        contacts.create_dataset("offset", data=np.zeros(1, dtype=np.int64), maxshape=(None,),
+                                chunks=(256,))  # fmt: skip
+        for name, dtype in (("i", np.int32), ("j", np.int32), ("force", np.float64)):
+            contacts.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype,
+                                    chunks=(4096,))  # fmt: skip
+        contacts["force"].attrs["unit"] = "N"
 
 
 def _frames_of_layout_1(src, frames: int, n_wall: int) -> dict[str, np.ndarray]:
@@ -128,6 +139,24 @@ def _frames_of_layout_1(src, frames: int, n_wall: int) -> dict[str, np.ndarray]:
         "observables/top_y": src["observables/top_y/value"][:frames] * NM_PER_M,
         "observables/top_x": np.full(frames, np.nan),
     }
+
+
+def _copy_contacts(src, dst, frames: int) -> None:
+    """The contacts of the first `frames` frames; a file without them (0.1.x) gives frames
+    with no known contacts, and from_frame says where they start."""
+    out = dst["snoflo/contacts"]
+    if "snoflo/contacts" not in src:
+        out["offset"].resize(frames + 1, axis=0)
+        out["offset"][:] = 0
+        out.attrs["from_frame"] = frames
+        return
+    offset = src["snoflo/contacts/offset"][: frames + 1]
+    out["offset"].resize(frames + 1, axis=0)
+    out["offset"][:] = offset
+    out.attrs["from_frame"] = src["snoflo/contacts"].attrs["from_frame"]
+    for name in ("i", "j", "force"):
+        out[name].resize(int(offset[-1]), axis=0)
+        out[name][:] = src[f"snoflo/contacts/{name}"][: int(offset[-1])]
 
 
 def _rebuild(path: Path, n_free: int, n_wall: int, version: str, frames: int) -> None:
@@ -156,6 +185,7 @@ def _rebuild(path: Path, n_free: int, n_wall: int, version: str, frames: int) ->
                     ds = dst[f"{group}/{name}"]
                     ds.resize(frames, axis=0)
                     ds[:] = data
+            _copy_contacts(src, dst, frames)
             dst["snoflo/committed_frames"][0] = frames
 
 
@@ -177,10 +207,11 @@ class TrajectoryWriter:
 
     def append(self, step: int, time: float, pos: np.ndarray, vel: np.ndarray,
                walls: np.ndarray, wall_vel: np.ndarray, period: float, y_top: float,
-               top_x: float, d: float) -> None:  # fmt: skip
-        """Write one frame (SI arguments: m, m/s; walls (2W, 2)) and flush it; the frame
-        counts once the counter is bumped."""
+               top_x: float, d: float, contacts: tuple) -> None:  # fmt: skip
+        """Write one frame (SI arguments: m, m/s; walls (2W, 2); contacts (i, j, force [N]))
+        and flush it; the frame counts once the counter is bumped."""
         n = self.frames
+        self._append_contacts(*contacts)
 
         def flat3(xy: np.ndarray, scale: float) -> np.ndarray:
             return np.column_stack([xy * scale, np.zeros(len(xy))])
@@ -203,6 +234,16 @@ class TrajectoryWriter:
         self.file["snoflo/committed_frames"][0] = n + 1
         self.file.flush()
         self.frames = n + 1
+
+    def _append_contacts(self, i: np.ndarray, j: np.ndarray, force: np.ndarray) -> None:
+        group = self.file["snoflo/contacts"]
+        start = int(group["offset"][self.frames])
+        end = start + len(i)
+        for name, data in (("i", i), ("j", j), ("force", force)):
+            group[name].resize(end, axis=0)
+            group[name][start:end] = data
+        group["offset"].resize(self.frames + 2, axis=0)
+        group["offset"][self.frames + 1] = end
 
     def close(self) -> None:
         self.file.close()

@@ -109,3 +109,35 @@ def test_render_cli_and_its_errors(run_dir, tmp_path):
     done = snoflo("film", str(run_dir), "-o", str(tmp_path / "run.avi"))
     assert done.returncode == 2 and ".gif or .mp4" in done.stderr
     assert Path(tmp_path / "frames").is_dir()
+
+
+def test_force_chain_widths_follow_the_forces():
+    """Three contacts: free-free 1 N, free-free across the side 3 N (drawn at both sides),
+    a disk on the floor 2 N; widths in the SVG are 4 pt x force / largest force."""
+    import io
+
+    frame = synthetic([[0.2 * D, 2 * D], [L - 0.7 * D, 2.1 * D], [1.1 * D, 2.0 * D],
+                       [0.5 * D, 0.9 * D]])  # fmt: skip
+    contacts = (np.array([0, 0, 3]), np.array([2, 1, 4]), np.array([1.0, 3.0, 2.0]))
+    frame = Frame(**{**frame.__dict__, "contacts": contacts})
+    fig, ax = draw(frame, "none", forces=True)
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg")
+    group = re.search(r'<g id="force-chains">(.*?)</g>', buf.getvalue(), re.S).group(1)
+    widths = sorted(float(w) for w in re.findall(r"stroke-width: ([\d.]+)", group))
+    assert widths == pytest.approx([4 / 3, 8 / 3, 4.0, 4.0])
+    with pytest.raises(ValueError, match="no contact forces"):
+        draw(synthetic([[D, D]]), forces=True)
+
+
+def test_snapshots_store_the_contact_forces_of_the_state(run_dir):
+    from snoflo.storage.checkpoint import load_latest
+
+    state = load_latest(run_dir).state
+    frame = read_frame(run_dir, -1)
+    listed = slice(0, state.n_pairs)
+    force = state.pair_hist["f"][listed]
+    i, j, f = frame.contacts
+    assert len(f) == np.count_nonzero(force > 0) > 5
+    np.testing.assert_array_equal(f, force[force > 0])
+    np.testing.assert_array_equal(j, state.pair_j[listed][force > 0])
