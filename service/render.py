@@ -177,7 +177,7 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
         from matplotlib.collections import LineCollection
 
         segments, widths = force_chains(frame)
-        ax.add_collection(LineCollection(segments, linewidths=widths, colors="crimson",
+        ax.add_collection(LineCollection(list(segments), linewidths=widths, colors="crimson",
                                          capstyle="round", gid="force-chains"))  # fmt: skip
     for x in (0.0, period):  # the cell's width
         ax.axvline(x, color="crimson", lw=0.8, ls="--")
