@@ -5,7 +5,8 @@ images of disks crossing the periodic boundary at both sides, the floor row and 
 block's row apart from the free disks, the cell's width marked. The free disks are coloured
 by their speed relative to the local mean flow (the mean vx of their height band), by height,
 or not at all. Disks are drawn as one EllipseCollection per kind, so 10^5 disks take one
-draw call, not one patch each.
+draw call, not one patch each. Figures are built without pyplot (matplotlib's Figure and its
+Agg canvas), so the API's worker threads can render side by side.
 """
 
 from __future__ import annotations
@@ -134,18 +135,18 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
          width_in: float = 8.0, forces: bool = False):  # fmt: skip
     """The figure of one frame (matplotlib, Agg). `window` crops x to (x0, x1) [d];
     `forces` draws the force chains over the disks."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import EllipseCollection
+    from matplotlib.figure import Figure
 
     if colour not in COLOURINGS:
         raise ValueError(f"colour must be one of {', '.join(COLOURINGS)}, not {colour!r}")
     d, period = frame.d, frame.period
     x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
     y0, y1 = -0.6 * d, frame.y_top + 0.6 * d
-    fig, ax = plt.subplots(figsize=(width_in, width_in * (y1 - y0) / (x1 - x0) + 0.8))
+    fig = Figure(figsize=(width_in, width_in * (y1 - y0) / (x1 - x0) + 0.8))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
@@ -192,8 +193,6 @@ def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
            fmt: str = "png", window: tuple[float, float] | None = None,
            forces: bool = False) -> list[Path]:  # fmt: skip
     """Write every `every`-th frame of a run as frame-NNNNN.png (or .svg); returns the paths."""
-    import matplotlib.pyplot as plt
-
     if fmt not in ("png", "svg"):
         raise ValueError(f"format must be png or svg, not {fmt!r}")
     out_dir = Path(out_dir)
@@ -203,7 +202,6 @@ def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
         fig, _ = draw(read_frame(run_dir, k), colour, window, forces=forces)
         path = out_dir / f"frame-{k:05d}.{fmt}"
         fig.savefig(path, dpi=110)
-        plt.close(fig)
         paths.append(path)
     return paths
 
@@ -212,7 +210,6 @@ def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = 
          window: tuple[float, float] | None = None, forces: bool = False) -> str:  # fmt: skip
     """Write a film of the run's frames (.gif with Pillow, .mp4 with ffmpeg); returns the
     writer used."""
-    import matplotlib.pyplot as plt
     from matplotlib.animation import AbstractMovieWriter, FFMpegWriter, PillowWriter
 
     out = Path(out)
@@ -231,12 +228,10 @@ def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = 
         raise ValueError(f"{run_dir} has no snapshots (set run.snapshot_every)")
     first, _ = draw(read_frame(run_dir, indices[0]), colour, window, forces=forces)
     size, dpi = first.get_size_inches(), 80
-    plt.close(first)
-    with writer.saving(plt.figure(figsize=size), str(out), dpi):
+    with writer.saving(first, str(out), dpi):
         for k in indices:
             fig, _ = draw(read_frame(run_dir, k), colour, window, size[0], forces)
             fig.set_size_inches(size)
             writer.fig = fig
             writer.grab_frame()
-            plt.close(fig)
     return name

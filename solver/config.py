@@ -208,6 +208,11 @@ class RunOptions(_Section):
     snapshot_every: float | None = Field(
         None, gt=0.0, le=1e4, description="simulated time between particle snapshots (H5MD) [s]"
     )
+    picture_every_interval: bool | None = Field(
+        None,
+        description="a snapshot at t = 0 and every interval end, for pictures of the field "
+        "(the 1988 program's GRAPH flag), without a full trajectory; default false",
+    )
 
 
 class RunConfig(_Section):
@@ -419,6 +424,21 @@ class RunConfig(_Section):
         return "cell_list"
 
     @property
+    def snapshots(self) -> bool:
+        """Whether the run writes snapshots (run.snapshot_every or picture_every_interval)."""
+        return self.run.snapshot_every is not None or bool(self.run.picture_every_interval)
+
+    @property
+    def snapshot_count(self) -> int:
+        """At most how many snapshots the whole run writes, t = 0 included [-]."""
+        if not self.snapshots:
+            return 0
+        count = 1 + (self.n_intervals if self.run.picture_every_interval else 0)
+        if self.run.snapshot_every is not None:
+            count += math.floor(self.run.duration / self.run.snapshot_every * (1 + 1e-12))
+        return count
+
+    @property
     def partitions(self) -> int:
         """Disk index ranges of the force evaluation (see solver.forces) [-]."""
         if self.numerics.partitions is not None:
@@ -491,7 +511,7 @@ class RunConfig(_Section):
 #: optional fields added after run directories and registries held configs: written out and
 #: hashed only when set, so that a config stored before them keeps its hashes (its checkpoints
 #: still resume, a resubmission still finds its run)
-ADDED_OPTIONAL = (("numerics", "partitions"),)
+ADDED_OPTIONAL = (("numerics", "partitions"), ("run", "picture_every_interval"))
 
 
 def _hashed_form(config: RunConfig) -> dict:

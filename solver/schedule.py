@@ -59,4 +59,6 @@ def schedule(config: RunConfig) -> list[Boundary]:
         entry[1] |= k == 0
         entry[2] |= k <= 1
         entry[3] |= k == 2
-    return [Boundary(t, bool(a), bool(b), bool(c)) for t, a, b, c in out if t <= ends[-1] + tol]
+    pictures = bool(rn.picture_every_interval)  # a snapshot at every interval end too
+    return [Boundary(t, bool(a), bool(b), bool(c) or (pictures and bool(a)))
+            for t, a, b, c in out if t <= ends[-1] + tol]  # fmt: skip

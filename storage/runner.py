@@ -50,7 +50,7 @@ class _DirectoryRun:
         self.trajectory = None
         self.results: ResultsFile | None = None  # opened on the writer thread
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
-        if config.run.snapshot_every is not None:
+        if config.snapshots:
             self.trajectory = TrajectoryWriter(
                 run_dir, config.n_free, config.scene.width, package_version(), self.frames
             )
@@ -103,7 +103,7 @@ class _DirectoryRun:
 
     def _snapshot(self) -> None:
         if self.trajectory is None:
-            raise RuntimeError("a snapshot of a run without snapshot_every")
+            raise RuntimeError("a snapshot of a run that takes none")
         s, prm = self.sim.state, self.sim.params
         top = s.top[0]
         walls = wall_positions(prm.n_wall, prm.d, prm.period, prm.x_floor, top["x"], top["y"])

@@ -72,8 +72,8 @@ def output_bytes(config: RunConfig) -> dict[str, float]:
         + n * (RECORD_JSON_BYTES_PER_ROW + profile_row)
     )
     snapshots = 0.0
-    if config.run.snapshot_every is not None:
-        frames = math.floor(config.run.duration / config.run.snapshot_every) + 1
+    if config.snapshots:
+        frames = config.snapshot_count
         snapshots = FILE_OVERHEAD_BYTES + frames * (SNAPSHOT_BYTES_PER_DISK * disks + 64)
     return {
         "results": float(results),

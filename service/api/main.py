@@ -14,7 +14,7 @@ from snoflo.storage.rundir import package_version
 from ..settings import Settings, get_settings
 from . import errors
 from .deps import current_settings
-from .routes import health, runs, sweeps
+from .routes import frames, health, runs, sweeps
 
 
 class BodyLimit:
@@ -127,6 +127,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "resume them, fetch S/N and M/S tables.",
     )
     app.include_router(runs.router)
+    app.include_router(frames.router)
     app.include_router(sweeps.router)
     app.include_router(health.router)
     app.add_middleware(BodyLimit, settings=settings)

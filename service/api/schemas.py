@@ -89,3 +89,13 @@ class Health(BaseModel):
     workers: list[WorkerPublic]
     queue_depth: int
     running: int
+
+
+class FramePublic(BaseModel):
+    index: int = Field(description="snapshot number, from 0")
+    time: float = Field(description="simulated time of the snapshot [s]")
+
+
+class FramesPublic(BaseModel):
+    count: int = Field(description="committed snapshots (grows while the run runs)")
+    frames: list[FramePublic]

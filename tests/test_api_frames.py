@@ -1,0 +1,84 @@
+"""Pictures and films over HTTP: content types, caching, errors, pictures at interval ends."""
+
+import io
+
+import h5py
+import pytest
+from fastapi.testclient import TestClient
+from PIL import Image
+
+from snoflo.service.api.main import create_app
+from snoflo.service.registry import Registry
+from snoflo.service.settings import Settings
+from snoflo.service.worker import Worker
+from snoflo.solver import RunConfig
+from snoflo.solver.schedule import schedule
+
+PICTURED = {
+    "drive": {"overburden": 40000},
+    "run": {"duration": 0.01, "interval": 0.0025, "picture_every_interval": True},
+}
+
+
+@pytest.fixture
+def settings(tmp_path):
+    return Settings(data_dir=tmp_path, max_queued=20, heartbeat_seconds=0.05)
+
+
+@pytest.fixture
+def client(settings):
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+def run(client, settings, config):
+    run_id = client.post("/runs", json=config).json()["id"]
+    Worker(Registry(settings.data_dir), settings).run(burst=True)
+    assert client.get(f"/runs/{run_id}").json()["status"] == "completed"
+    return run_id
+
+
+def test_pictures_at_every_interval_end_without_a_trajectory_asked_for(client, settings):
+    config = RunConfig.model_validate(PICTURED)
+    assert [b.time for b in schedule(config) if b.snapshot] == [b.time for b in schedule(config)
+                                                                if b.interval_end]  # fmt: skip
+    # the option is left out of the hashes when unset: older configs keep theirs
+    assert "picture_every_interval" not in RunConfig().canonical
+    run_id = run(client, settings, PICTURED)
+    listing = client.get(f"/runs/{run_id}/frames").json()
+    assert listing["count"] == 5  # t = 0 and the four interval ends
+    times = [f["time"] for f in listing["frames"]]
+    assert times == pytest.approx([0, 0.0025, 0.005, 0.0075, 0.01])
+    with h5py.File(settings.data_dir / "runs" / run_id / "trajectory.h5") as f:
+        assert f["particles/disks/position/value"].shape == (5, 9, 3)
+
+
+def test_frames_and_films_are_served_and_cached(client, settings):
+    run_id = run(client, settings, PICTURED)
+    png = client.get(f"/runs/{run_id}/frames/2.png?forces=true")
+    assert png.status_code == 200 and png.headers["content-type"] == "image/png"
+    assert Image.open(io.BytesIO(png.content)).size[0] > 400
+    cache = settings.data_dir / "runs" / run_id / "pictures"
+    assert [p.name for p in cache.iterdir()] == ["frame-00002-speed-forces.png"]
+    assert client.get(f"/runs/{run_id}/frames/2.png?forces=true").content == png.content
+    svg = client.get(f"/runs/{run_id}/frames/latest.svg?color=height")
+    assert svg.headers["content-type"].startswith("image/svg+xml")
+    assert b'<g id="free-disks">' in svg.content
+    assert (cache / "frame-00004-height.svg").exists()  # latest = the fifth frame
+    gif = client.get(f"/runs/{run_id}/film.gif?every=2&fps=4")
+    assert gif.status_code == 200 and gif.headers["content-type"] == "image/gif"
+    assert Image.open(io.BytesIO(gif.content)).n_frames == 3
+
+
+def test_clear_errors_for_what_a_run_cannot_show(client, settings):
+    plain = run(client, settings, {"run": {"duration": 0.002, "interval": 0.001}})
+    for path in ("frames", "frames/0.png", "film.gif"):
+        r = client.get(f"/runs/{plain}/{path}")
+        assert r.status_code == 404 and "no snapshots" in r.json()["detail"], path
+    pictured = run(client, settings, PICTURED)
+    r = client.get(f"/runs/{pictured}/frames/9.png")
+    assert r.status_code == 404 and "has 5 snapshots" in r.json()["detail"]
+    assert client.get(f"/runs/{pictured}/frames/0.gif").status_code == 422
+    assert client.get(f"/runs/{pictured}/frames/0.png?color=pink").status_code == 422
+    assert client.get(f"/runs/{pictured}/film.gif?fps=0").status_code == 422
+    assert client.get(f"/runs/{'0' * 32}/frames").status_code == 404
