@@ -3,7 +3,7 @@
     python -m bench [--out bench/results] [--figures docs/figures] [--only NAME ...]
 
 Runs, in order: solver_speed, checkpoints, results_file, accuracy, stability, scaling, campaign,
-figures, service and executors (bench.interleaved, which compares two checkouts, runs on its
+figures, render, service and executors (bench.interleaved, which compares two checkouts, runs on its
 own). Each writes <name>.json (and its charts) into --out, except figures,
 which reads campaign.json from --out and writes the validation page's figures, tables and
 counting_agreement.json into --figures. service and executors start `snoflo serve`; service
@@ -25,6 +25,7 @@ ORDER = (
     "scaling",
     "campaign",
     "figures",
+    "render",
     "service",
     "executors",
 )

@@ -198,7 +198,7 @@ def _cmd_film(args) -> int:
     from .render import film
 
     writer = film(Path(args.dir), Path(args.output), args.fps, args.every, args.color,
-                  _window(args.window), args.forces)  # fmt: skip
+                  _window(args.window), args.forces, args.dpi)  # fmt: skip
     print(f"wrote {args.output} with the {writer} writer")
     return 0
 
@@ -223,6 +223,7 @@ def _add_picture_commands(sub) -> None:
     _picture_options(p)
     p.add_argument("-o", "--output", required=True, help="run.gif or run.mp4")
     p.add_argument("--fps", type=int, default=10, help="frames per second of the film")
+    p.add_argument("--dpi", type=int, default=80, help="pixels per inch of an 8-inch frame")
     p.set_defaults(func=_cmd_film)
 
 

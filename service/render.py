@@ -207,7 +207,8 @@ def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
 
 
 def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = "speed",
-         window: tuple[float, float] | None = None, forces: bool = False) -> str:  # fmt: skip
+         window: tuple[float, float] | None = None, forces: bool = False,
+         dpi: int = 80) -> str:  # fmt: skip
     """Write a film of the run's frames (.gif with Pillow, .mp4 with ffmpeg); returns the
     writer used."""
     from matplotlib.animation import AbstractMovieWriter, FFMpegWriter, PillowWriter
@@ -227,7 +228,7 @@ def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = 
     if not indices:
         raise ValueError(f"{run_dir} has no snapshots (set run.snapshot_every)")
     first, _ = draw(read_frame(run_dir, indices[0]), colour, window, forces=forces)
-    size, dpi = first.get_size_inches(), 80
+    size = first.get_size_inches()
     with writer.saving(first, str(out), dpi):
         for k in indices:
             fig, _ = draw(read_frame(run_dir, k), colour, window, size[0], forces)

@@ -82,3 +82,31 @@ def test_clear_errors_for_what_a_run_cannot_show(client, settings):
     assert client.get(f"/runs/{pictured}/frames/0.png?color=pink").status_code == 422
     assert client.get(f"/runs/{pictured}/film.gif?fps=0").status_code == 422
     assert client.get(f"/runs/{'0' * 32}/frames").status_code == 404
+
+
+def test_a_running_runs_latest_frame_is_there_while_it_runs(client, settings):
+    """Frames the worker has committed are served while the trajectory is still open for
+    writing (SWMR), and `latest` follows them."""
+    import numpy as np
+
+    from snoflo.storage.trajectory import TrajectoryWriter, wall_positions
+
+    run_id = client.post("/runs", json=PICTURED).json()["id"]  # queued: no worker drains it
+    run_dir = settings.data_dir / "runs" / run_id
+    run_dir.mkdir(parents=True)
+    writer = TrajectoryWriter(run_dir, 9, 4, "test")
+    d = 1e-3
+    pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1) * d] for k in range(9)])
+    walls = wall_positions(4, d, 4 * d, 0.0, 0.0, 4 * d)
+    no_contacts = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+    try:
+        for k in range(2):
+            writer.append(k, k * 1e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls),
+                          4 * d, 4 * d, 0.0, d, no_contacts)  # fmt: skip
+            assert client.get(f"/runs/{run_id}/frames").json()["count"] == k + 1
+            r = client.get(f"/runs/{run_id}/frames/latest.png")
+            assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+            cached = sorted(p.name for p in (run_dir / "pictures").iterdir())
+            assert cached[-1] == f"frame-{k:05d}-speed.png"
+    finally:
+        writer.close()
