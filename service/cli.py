@@ -197,9 +197,9 @@ def _cmd_render(args) -> int:
 def _cmd_film(args) -> int:
     from .render import film
 
-    writer = film(Path(args.dir), Path(args.output), args.fps, args.every, args.color,
-                  _window(args.window), args.forces, args.dpi)  # fmt: skip
-    print(f"wrote {args.output} with the {writer} writer")
+    writer, path = film(Path(args.dir), Path(args.output), args.fps, args.every, args.color,
+                        _window(args.window), args.forces, args.dpi)  # fmt: skip
+    print(f"wrote {path} with the {writer} writer")
     return 0
 
 

@@ -208,20 +208,20 @@ def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
 
 def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = "speed",
          window: tuple[float, float] | None = None, forces: bool = False,
-         dpi: int = 80) -> str:  # fmt: skip
-    """Write a film of the run's frames (.gif with Pillow, .mp4 with ffmpeg); returns the
-    writer used."""
+         dpi: int = 80) -> tuple[str, Path]:  # fmt: skip
+    """Write a film of the run's frames: .gif with Pillow, .mp4 with ffmpeg, or, without
+    ffmpeg, a .gif beside the .mp4 asked for. Returns (writer used, path written)."""
     from matplotlib.animation import AbstractMovieWriter, FFMpegWriter, PillowWriter
 
     out = Path(out)
     writer: AbstractMovieWriter
     if out.suffix == ".gif":
         writer, name = PillowWriter(fps=fps), "pillow"
-    elif out.suffix == ".mp4":
-        if not FFMpegWriter.isAvailable():
-            raise RuntimeError("an .mp4 film needs ffmpeg (apt-get install ffmpeg); "
-                               "write a .gif instead")  # fmt: skip
+    elif out.suffix == ".mp4" and FFMpegWriter.isAvailable():
         writer, name = FFMpegWriter(fps=fps), "ffmpeg"
+    elif out.suffix == ".mp4":  # no ffmpeg here (apt-get install ffmpeg): a GIF instead
+        out = out.with_suffix(".gif")
+        writer, name = PillowWriter(fps=fps), "pillow (no ffmpeg for .mp4)"
     else:
         raise ValueError(f"a film is written as .gif or .mp4, not {out.suffix or out.name!r}")
     indices = list(range(0, len(frame_times(run_dir)), max(1, every)))
@@ -235,4 +235,4 @@ def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = 
             fig.set_size_inches(size)
             writer.fig = fig
             writer.grab_frame()
-    return name
+    return name, out

@@ -65,6 +65,8 @@ def test_frames_and_films_are_served_and_cached(client, settings):
     assert svg.headers["content-type"].startswith("image/svg+xml")
     assert b'<g id="free-disks">' in svg.content
     assert (cache / "frame-00004-height.svg").exists()  # latest = the fifth frame
+    crop = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2")
+    assert crop.status_code == 200 and (cache / "frame-00000-speed-x0-2.png").exists()
     gif = client.get(f"/runs/{run_id}/film.gif?every=2&fps=4")
     assert gif.status_code == 200 and gif.headers["content-type"] == "image/gif"
     assert Image.open(io.BytesIO(gif.content)).n_frames == 3
@@ -81,6 +83,8 @@ def test_clear_errors_for_what_a_run_cannot_show(client, settings):
     assert client.get(f"/runs/{pictured}/frames/0.gif").status_code == 422
     assert client.get(f"/runs/{pictured}/frames/0.png?color=pink").status_code == 422
     assert client.get(f"/runs/{pictured}/film.gif?fps=0").status_code == 422
+    for crop in ("x0=1", "x0=2&x1=1", "x0=-inf&x1=2", "x0=nan&x1=2"):
+        assert client.get(f"/runs/{pictured}/frames/0.png?{crop}").status_code == 422, crop
     assert client.get(f"/runs/{'0' * 32}/frames").status_code == 404
 
 

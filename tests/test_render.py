@@ -83,10 +83,17 @@ def test_colour_by_speed_is_relative_to_the_local_mean_flow():
 
 
 def test_a_film_has_every_frame(run_dir, tmp_path):
+    from matplotlib.animation import FFMpegWriter
+
     out = tmp_path / "run.gif"
-    assert film(run_dir, out, fps=5, every=2) == "pillow"
+    assert film(run_dir, out, fps=5, every=2) == ("pillow", out)
     with Image.open(out) as gif:
         assert gif.n_frames == 6  # snapshots at 0, 1, ..., 10 ms, every second one
+    writer, path = film(run_dir, tmp_path / "run.mp4", every=5)
+    if FFMpegWriter.isAvailable():
+        assert (writer, path) == ("ffmpeg", tmp_path / "run.mp4")
+    else:  # no ffmpeg: the film is a GIF beside the .mp4 asked for, and says so
+        assert writer.startswith("pillow") and path == tmp_path / "run.gif" and path.exists()
 
 
 def test_render_cli_and_its_errors(run_dir, tmp_path):
@@ -106,7 +113,7 @@ def test_render_cli_and_its_errors(run_dir, tmp_path):
     run_to_directory(thesis(run={"duration": 0.002, "interval": 0.001}), empty)
     done = snoflo("render", str(empty))
     assert done.returncode == 2 and "has no snapshots" in done.stderr
-    done = snoflo("film", str(run_dir), "-o", str(tmp_path / "run.avi"))
+    done = snoflo("film", str(run_dir), "-o", str(tmp_path / "run.avi"))  # neither .gif nor .mp4
     assert done.returncode == 2 and ".gif or .mp4" in done.stderr
     assert Path(tmp_path / "frames").is_dir()
 

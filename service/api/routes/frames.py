@@ -75,8 +75,10 @@ def get_frame(
     ),  # fmt: skip
     color: Colour = "speed",
     forces: bool = Query(False, description="draw the force chains"),
+    x0: float | None = Query(None, ge=-1e6, le=1e6, description="crop: left edge [d] (with x1)"),
+    x1: float | None = Query(None, ge=-1e6, le=1e6, description="crop: right edge [d]"),
 ) -> FileResponse:
-    """Snapshot K (or the newest) as a picture of the field."""
+    """Snapshot K (or the newest) as a picture of the field, optionally cropped in x."""
     from ...render import draw, frame_times, read_frame
 
     run_dir = _snapshots(registry, run_id)
@@ -89,9 +91,16 @@ def get_frame(
     if forces and frame.contacts is None:
         raise HTTPException(status.HTTP_409_CONFLICT,
                             f"snapshot {k} was written without contact forces")  # fmt: skip
-    path = run_dir / PICTURES / f"frame-{k:05d}-{color}{'-forces' if forces else ''}.{fmt}"
-    _cached(path, lambda tmp: draw(frame, color, forces=forces)[0].savefig(tmp, format=fmt,
-                                                                              dpi=110))  # fmt: skip
+    window = None
+    if (x0 is None) != (x1 is None) or (x0 is not None and x1 is not None and not x0 < x1):
+        raise HTTPException(422, [{"loc": ["query", "x0"], "type": "value_error",
+                                   "msg": "a crop needs both x0 < x1 [d]"}])  # fmt: skip
+    if x0 is not None and x1 is not None:
+        window = (x0, x1)
+    crop = f"-x{x0:g}-{x1:g}" if window else ""
+    path = run_dir / PICTURES / f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
+    _cached(path, lambda tmp: draw(frame, color, window, forces=forces)[0].savefig(
+        tmp, format=fmt, dpi=110))  # fmt: skip
     return FileResponse(path, media_type=MEDIA[fmt])
 
 
@@ -120,7 +129,7 @@ def get_film(
     path = run_dir / PICTURES / f"film-{count}-{color}-{every}-{fps}.gif"
 
     def make(tmp: Path) -> None:
-        film(run_dir, tmp.with_suffix(".gif"), fps, every, color)
+        film(run_dir, tmp.with_suffix(".gif"), fps, every, color)  # written with Pillow
         tmp.with_suffix(".gif").replace(tmp)
 
     _cached(path, make)
