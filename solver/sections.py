@@ -1,0 +1,194 @@
+"""The five sections of a run configuration, each a frozen Pydantic model whose defaults are
+the thesis's scene (docs/model.md). Every field states its unit; RunConfig (solver.config)
+checks what concerns more than one section.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+MAX_PARTITIONS = 64
+#: free disks from which the default splits the force evaluation in two: at 10^4 two parts
+#: run 1.6x faster on two threads and as fast as one part on one; at 10^3 they gain nothing
+PARTITION_FROM = 10_000
+
+
+class Section(BaseModel):
+    """A frozen section of a config: unknown fields, NaN and infinities are refused."""
+
+    # NaN and infinities are refused in every field: no bound can be checked against them
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class SceneConfig(Section):
+    """Geometry of the shear cell, in disk diameters."""
+
+    width: int = Field(
+        4, ge=3, le=1_000_000, description="wall disks per row W (TWID); cell period L = W d [-]"
+    )
+    rows: int = Field(
+        3, ge=1, le=10_000, description="rows of the initial free-disk lattice (NHT) [-]"
+    )
+    cols: int = Field(
+        3,
+        ge=1,
+        le=1_000_000,
+        description="columns of the initial free-disk lattice (NWID), at most width [-]",
+    )
+    jitter: float = Field(
+        0.0,
+        ge=0.0,
+        le=0.05,
+        description="random initial displacement, uniform in +-jitter d, seeded by run.seed [d]",
+    )
+
+
+class ParticlesConfig(Section):
+    """The disks and their contact law."""
+
+    diameter: float = Field(0.001, ge=1e-9, le=1.0, description="disk diameter d (D) [m]")
+    mass: float = Field(5e-7, ge=1e-18, le=1e3, description="disk mass m (M) [kg]")
+    k_load: float = Field(45000.0, ge=1e-6, le=1e12, description="loading stiffness K1 [N/m]")
+    restitution: float | None = Field(
+        None,
+        ge=0.01,
+        le=1.0,
+        description="binary-collision restitution e; sets K2 = K1 / e^2 (default 0.7) [-]",
+    )
+    k_unload: float | None = Field(
+        None,
+        ge=1e-6,
+        le=1e14,
+        description="unloading stiffness K2 >= K1, instead of restitution [N/m]",
+    )
+
+    @model_validator(mode="after")
+    def _one_unloading_rule(self) -> ParticlesConfig:
+        if self.restitution is not None and self.k_unload is not None:
+            raise ValueError("give particles.restitution or particles.k_unload, not both")
+        if self.k_unload is not None and self.k_unload < self.k_load:
+            raise ValueError(
+                f"particles.k_unload = {self.k_unload:g} N/m must be >= "
+                f"particles.k_load = {self.k_load:g} N/m (restitution <= 1)"
+            )
+        return self
+
+    @property
+    def k2(self) -> float:
+        """Unloading stiffness K2 [N/m]."""
+        if self.k_unload is not None:
+            return self.k_unload
+        e = 0.7 if self.restitution is None else self.restitution
+        return self.k_load / (e * e)
+
+
+class DriveConfig(Section):
+    """How the top block drives the flow."""
+
+    shear_speed: float | None = Field(
+        None,
+        ge=0.0,
+        le=1e4,
+        description="horizontal speed of the top block u (VXT), default 5 [m/s]",
+    )
+    shear_speed_d_per_s: float | None = Field(
+        None,
+        ge=0.0,
+        le=1e9,
+        description="the same in diameters per second, instead of shear_speed [d/s]",
+    )
+    overburden: float = Field(
+        2000.0, gt=0.0, le=1e10, description="overburden pressure P; m_top = P W d^2 / g [Pa]"
+    )
+    gravity: float = Field(
+        9.81, gt=0.0, le=1e4, description="gravity on the top block g (G) [m/s^2]"
+    )
+    gravity_on_disks: bool = Field(
+        False, description="let gravity act on the free disks too (not in the thesis)"
+    )
+
+    @model_validator(mode="after")
+    def _one_speed(self) -> DriveConfig:
+        if self.shear_speed is not None and self.shear_speed_d_per_s is not None:
+            raise ValueError("give drive.shear_speed or drive.shear_speed_d_per_s, not both")
+        return self
+
+
+class NumericsConfig(Section):
+    """Integration and search."""
+
+    dt: float = Field(
+        1e-7, gt=0.0, le=1.0, description="fixed time step while contacts are active (STEP) [s]"
+    )
+    integrator: Literal["verlet", "snoflo1988"] = Field(
+        "verlet", description="velocity Verlet, or the thesis's x += v dt + a dt^2/2, v += a dt"
+    )
+    contact_law: Literal["walton_braun", "snoflo1988"] = Field(
+        "walton_braun",
+        description="documented Walton-Braun law, or the rule the thesis's program ran",
+    )
+    free_flight: bool = Field(True, description="jump across stretches with no overlapping pair")
+    check_stability: bool = Field(
+        True, description="reject dt beyond the integrator's stability limit"
+    )
+    neighbour_search: Literal["auto", "all_pairs", "cell_list"] = Field(
+        "auto",
+        description="all_pairs: every pair at every step (O(N^2) reference); cell_list: "
+        "a cell-built Verlet list (O(N)); auto: cell_list, the faster one from nine disks up",
+    )
+    skin: float = Field(0.3, gt=0.0, le=0.45, description="Verlet-list skin [d]")
+    partitions: int | None = Field(
+        None,
+        ge=1,
+        le=MAX_PARTITIONS,
+        description="disk index ranges whose forces are summed separately, so that threads can "
+        "share a step; results depend on it, never on the thread count; default "
+        f"1 below {PARTITION_FROM} free disks, else 2 [-]",
+    )
+    overlap_limit: float = Field(
+        0.1, gt=0.0, le=0.5, description="largest overlap treated as valid soft-disk contact [d]"
+    )
+    max_energy_created: float = Field(
+        0.5,
+        gt=0.0,
+        le=10.0,
+        description="energy an interval may gain beyond its input before the run is failed, "
+        "as a fraction of that input (an unstable step creates energy) [-]",
+    )
+    max_flow_depth: float | None = Field(
+        None,
+        gt=1.0,
+        le=1e6,
+        description="top-block height at which it has flown off, default 4 (rows + 1) [d]",
+    )
+
+
+class RunOptions(Section):
+    """How long, how averaged, how seeded."""
+
+    duration: float = Field(1.0, gt=0.0, le=1e4, description="simulated time [s]")
+    interval: float = Field(0.5, gt=0.0, le=1e4, description="averaging interval (LOOP) [s]")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of the initial jitter [-]")
+    warmup_intervals: int = Field(0, ge=0, description="intervals left out of the run's mean [-]")
+    profile_bin: float = Field(
+        0.25, gt=0.0, le=10.0, description="height of the y-profile bins [d]"
+    )
+    profile_every: float = Field(
+        1e-5, gt=0.0, le=1.0, description="simulated time between profile samples [s]"
+    )
+    checkpoint_every: float | None = Field(
+        None,
+        gt=0.0,
+        le=1e4,
+        description="simulated time between checkpoints, besides every interval end [s]",
+    )
+    snapshot_every: float | None = Field(
+        None, gt=0.0, le=1e4, description="simulated time between particle snapshots (H5MD) [s]"
+    )
+    picture_every_interval: bool | None = Field(
+        None,
+        description="a snapshot at t = 0 and every interval end, for pictures of the field "
+        "(the 1988 program's GRAPH flag), without a full trajectory; default false",
+    )
