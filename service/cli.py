@@ -227,10 +227,8 @@ def _add_picture_commands(sub) -> None:
     p.set_defaults(func=_cmd_film)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="snoflo", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_run_commands(sub) -> None:
+    """run, resume, summary: a run directory from the command line."""
     p = sub.add_parser("run", help="run a config file (TOML or JSON) into a directory")
     p.add_argument("config", help="run config, .toml or .json")
     p.add_argument("--out", required=True, help="run directory to write")
@@ -256,6 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=["table", "csv", "json"], default="table")
     p.set_defaults(func=_cmd_summary)
 
+
+def _add_service_commands(sub) -> None:
+    """serve, worker, demo: the job service."""
     p = sub.add_parser("serve", help="the HTTP API and its worker processes")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
@@ -290,6 +291,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_demo)
 
+
+def _add_solver_commands(sub) -> None:
+    """warmup, collide, calibrate: the kernels and the isolated collision."""
     p = sub.add_parser("warmup", help="compile every kernel into Numba's cache")
     p.set_defaults(func=_cmd_warmup)
 
@@ -306,6 +310,14 @@ def build_parser() -> argparse.ArgumentParser:
     _collision_options(p)
     p.add_argument("--restitution", type=float, required=True, help="wanted e")
     p.set_defaults(func=_cmd_calibrate)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="snoflo", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_run_commands(sub)
+    _add_service_commands(sub)
+    _add_solver_commands(sub)
     _add_picture_commands(sub)
     return parser
 
