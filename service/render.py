@@ -17,7 +17,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from snoflo.storage.trajectory import NM_PER_M, TRAJECTORY_NAME
+from snoflo.storage.trajectory import NM_PER_M, TRAJECTORY_NAME, walls_of_layout_1
 
 COLOURINGS = ("speed", "height", "none")
 FLOOR_COLOUR, BLOCK_COLOUR, DISK_COLOUR = "#555555", "#8b1a1a", "#c8a165"
@@ -49,6 +49,12 @@ def _open(run_dir: Path) -> h5py.File:
     return h5py.File(path, "r", libver="latest", swmr=True)
 
 
+def frame_count(run_dir: Path) -> int:
+    """Committed snapshots of a run."""
+    with _open(run_dir) as f:
+        return int(f["snoflo/committed_frames"][0])
+
+
 def frame_times(run_dir: Path) -> list[float]:
     """Simulated time [s] of every committed snapshot of a run."""
     with _open(run_dir) as f:
@@ -70,11 +76,7 @@ def read_frame(run_dir: Path, index: int) -> Frame:
         if "particles/walls" in f:
             walls = f["particles/walls/position/value"][k][:, :2] * scale
         else:  # a 0.1.x file: the floor is known, the top row's shift is not
-            n_wall = int(round(period / d))
-            x = (np.arange(n_wall) + 0.5) * d
-            floor = np.column_stack([x, np.zeros(n_wall)])
-            top = np.column_stack([np.full(n_wall, np.nan), np.full(n_wall, y_top)])
-            walls = np.vstack([floor, top])
+            walls = walls_of_layout_1(int(round(period / d)), d, period, y_top)
         time = float(f["particles/disks/position/time"][k])
         contacts = None
         group = f.get("snoflo/contacts")

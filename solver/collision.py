@@ -87,11 +87,11 @@ def _collide(st, prm, ws, info, speed, wall):
     verlet = prm.integrator == INT_VERLET
     dt_lag = 0.0 if verlet else prm.dt
     for step in range(_MAX_STEPS):
-        s_eval = _separation(st.pos, wall, prm.period)
         if verlet:
             status = verlet_step(st, prm, ws, info[0], math.inf)
             s_eval = _separation(st.pos, wall, prm.period)
         else:
+            s_eval = _separation(st.pos, wall, prm.period)  # before the move: forces first
             status = snoflo1988_step(st, prm, ws, info[0], math.inf)
         if status != OK:
             break

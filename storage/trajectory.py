@@ -68,6 +68,14 @@ def wall_positions(n_wall: int, d: float, period: float, x_floor: float, top_x: 
     return np.vstack([floor, top])
 
 
+def walls_of_layout_1(n_wall: int, d: float, period: float, y_top: float) -> np.ndarray:
+    """The wall rows (2W, 2) of a 0.1.x frame, which stored no block shift: the floor
+    exact, the top row's x NaN (units of the arguments)."""
+    walls = wall_positions(n_wall, d, period, 0.0, 0.0, y_top)
+    walls[n_wall:, 0] = np.nan
+    return walls
+
+
 def _element(f, path, shape, unit):
     g = f.create_group(path)
     g.create_dataset("step", shape=(0,), maxshape=(None,), dtype=np.int64, chunks=(256,))
@@ -125,8 +133,7 @@ def _frames_of_layout_1(src, frames: int, n_wall: int) -> dict[str, np.ndarray]:
     period, y_top, d = edges[:, 0], edges[:, 1], edges[:, 2]
     walls = np.full((frames, 2 * n_wall, 3), np.nan)
     for k in range(frames):
-        walls[k, :, :2] = wall_positions(n_wall, d[k], period[k], 0.0, 0.0, y_top[k])
-        walls[k, n_wall:, 0] = np.nan  # the top row's shift was not stored
+        walls[k, :, :2] = walls_of_layout_1(n_wall, d[k], period[k], y_top[k])
     walls[:, :, 2] = 0.0
     wall_vel = np.full((frames, 2 * n_wall, 3), np.nan)
     wall_vel[:, :n_wall] = 0.0

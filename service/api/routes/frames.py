@@ -79,28 +79,29 @@ def get_frame(
     x1: float | None = Query(None, ge=-1e6, le=1e6, description="crop: right edge [d]"),
 ) -> FileResponse:
     """Snapshot K (or the newest) as a picture of the field, optionally cropped in x."""
-    from ...render import draw, frame_times, read_frame
+    from ...render import draw, frame_count, read_frame
 
-    run_dir = _snapshots(registry, run_id)
-    stem, fmt = name.split(".")
-    count = len(frame_times(run_dir))
-    k = count - 1 if stem == "latest" else int(stem)
-    if not 0 <= k < count:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"run {run_id} has {count} snapshots")
-    frame = read_frame(run_dir, k)
-    if forces and frame.contacts is None:
-        raise HTTPException(status.HTTP_409_CONFLICT,
-                            f"snapshot {k} was written without contact forces")  # fmt: skip
-    window = None
     if (x0 is None) != (x1 is None) or (x0 is not None and x1 is not None and not x0 < x1):
         raise HTTPException(422, [{"loc": ["query", "x0"], "type": "value_error",
                                    "msg": "a crop needs both x0 < x1 [d]"}])  # fmt: skip
-    if x0 is not None and x1 is not None:
-        window = (x0, x1)
+    window = (x0, x1) if x0 is not None and x1 is not None else None
+    run_dir = _snapshots(registry, run_id)
+    stem, fmt = name.split(".")
+    count = frame_count(run_dir)
+    k = count - 1 if stem == "latest" else int(stem)
+    if not 0 <= k < count:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"run {run_id} has {count} snapshots")
     crop = f"-x{x0:g}-{x1:g}" if window else ""
     path = run_dir / PICTURES / f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
-    _cached(path, lambda tmp: draw(frame, color, window, forces=forces)[0].savefig(
-        tmp, format=fmt, dpi=110))  # fmt: skip
+
+    def make(tmp: Path) -> None:  # only on a cache miss: the snapshot is read here
+        frame = read_frame(run_dir, k)
+        if forces and frame.contacts is None:
+            raise HTTPException(status.HTTP_409_CONFLICT,
+                                f"snapshot {k} was written without contact forces")  # fmt: skip
+        draw(frame, color, window, forces=forces)[0].savefig(tmp, format=fmt, dpi=110)
+
+    _cached(path, make)
     return FileResponse(path, media_type=MEDIA[fmt])
 
 
@@ -114,10 +115,10 @@ def get_film(
     fps: int = Query(10, ge=1, le=50, description="frames per second"),
 ) -> FileResponse:
     """A GIF of the snapshots taken so far."""
-    from ...render import film, frame_times
+    from ...render import film, frame_count
 
     run_dir = _snapshots(registry, run_id)
-    count = len(frame_times(run_dir))
+    count = frame_count(run_dir)
     frames = -(-count // every)
     if frames > MAX_FILM_FRAMES:
         raise HTTPException(
