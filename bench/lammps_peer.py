@@ -113,7 +113,7 @@ def commands(config, pair: str, skin_d: float) -> list[str]:
         "fix hold top setforce 0.0 NULL 0.0",
         "fix move_top top nve",
         "fix plane all enforce2d",
-        f"timestep {config.numerics.dt}",
+        f"timestep {config.step}",
         "thermo 0",
     ]
 

@@ -27,9 +27,10 @@ _MAX_STEPS = 10_000_000
 _CELL_WIDTH = 4
 
 
-def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t=0.0):
+def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t=0.0, gap=0.0):
     """Parameters and state of two free disks touching head-on at (d, 3d) and (2d, 3d), each
-    approaching at speed / 2, or of one disk falling at `speed` onto floor disk 0."""
+    approaching at speed / 2, or of one disk falling at `speed` onto floor disk 0; with
+    `gap` [m] they start that far apart instead (the first touch falls within a step)."""
     prm = Params(
         d=d,
         mass=mass,
@@ -59,10 +60,10 @@ def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t
         k_t=k_t,
     )
     if wall:
-        pos = np.array([[0.5 * d, d]])
+        pos = np.array([[0.5 * d, d + gap]])
         vel = np.array([[0.0, -speed]])
     else:
-        pos = np.array([[d, 3.0 * d], [2.0 * d, 3.0 * d]])
+        pos = np.array([[d - 0.5 * gap, 3.0 * d], [2.0 * d + 0.5 * gap, 3.0 * d]])
         vel = np.array([[0.5 * speed, 0.0], [-0.5 * speed, 0.0]])
     pair_i, pair_j = all_pairs(len(pos), _CELL_WIDTH)
     top = rec.record(rec.TOP)
@@ -124,23 +125,28 @@ def collide(
     contact_law: str = "walton_braun",
     wall: bool = False,
     diameter: float = 0.001,
+    phase: float = 0.0,
 ) -> dict:
-    """Simulate one head-on collision; returns measured and analytic figures (SI units)."""
+    """Simulate one head-on collision; returns measured and analytic figures (SI units).
+
+    The disks touch first `phase` (in [0, 1)) of a step after the start: 0 at the start.
+    """
     if not (0 < k_load <= k_unload):
         raise ValueError(f"need 0 < k_load <= k_unload, got {k_load:g} and {k_unload:g} N/m")
     if min(mass, dt, speed, diameter) <= 0:
         raise ValueError("mass, dt, speed and diameter must be positive")
     if contact_law not in CONTACT_LAWS or integrator not in INTEGRATORS:
         raise ValueError(f"unknown contact law {contact_law!r} or integrator {integrator!r}")
-    prm, state = _pair_scene(
-        k_load, k_unload, mass, dt, contact_law, integrator, wall, diameter, speed
-    )
+    if not 0.0 <= phase < 1.0:
+        raise ValueError(f"phase must be in [0, 1), got {phase}")
+    prm, state = _pair_scene(k_load, k_unload, mass, dt, contact_law, integrator, wall, diameter,
+                             speed, gap=phase * speed * dt)  # fmt: skip
     ws = make_workspace(len(state.pos), prm, len(state.pair_i))
     e, t_c, overlap, steps = _collide(state, prm, ws, rec.record(rec.INFO), speed, wall)
     mu = mass if wall else 0.5 * mass
     return {
         "restitution": float(e),
-        "contact_time": float(t_c),
+        "contact_time": float(t_c - phase * dt),
         "max_overlap": float(overlap),
         "steps": int(steps),
         "analytic_restitution": math.sqrt(k_load / k_unload),

@@ -19,6 +19,7 @@ from typing import Any
 from pydantic import BaseModel, model_validator
 
 from .sections import (
+    DEFAULT_TOLERANCE,
     PARTITION_FROM,
     DriveConfig,
     NumericsConfig,
@@ -27,6 +28,7 @@ from .sections import (
     SceneConfig,
     Section,
 )
+from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio
 
 MAX_FREE_DISKS = 2_000_000
 MAX_STEPS = 10**12
@@ -82,19 +84,19 @@ class RunConfig(Section):
                 "polydisperse run is measured with the rheology's area sums"
             )
         self._check_schedule()
-        if self.expected_steps > MAX_STEPS:
-            raise ValueError(
-                f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds "
-                f"{MAX_STEPS:.0e}"
-            )
         if not self.contact_time > 0.0:
             raise ValueError(
                 f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
                 "gives no resolvable contact time"
             )
         self._check_representable()
+        if self.expected_steps > MAX_STEPS:
+            raise ValueError(
+                f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds "
+                f"{MAX_STEPS:.0e}"
+            )
         limit = self.stability_limit
-        if self.numerics.check_stability and self.dt_over_tc > limit:
+        if self.auto_step is None and self.numerics.check_stability and self.dt_over_tc > limit:
             raise ValueError(
                 f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, "
                 "above the "
@@ -204,9 +206,49 @@ class RunConfig(Section):
         return self.contact_time_for(0.5 * self.particles.mass)
 
     @property
+    def shortest_contact_time(self) -> float:
+        """Contact time of the scene's shortest contact: two of the smallest free disks, or a
+        disk against a lighter top block [s]."""
+        w = self.scene.polydispersity
+        return min(
+            self.contact_time * math.sqrt(1.0 - w), self.contact_time_for(self.block_reduced_mass)
+        )
+
+    @cached_property
+    def auto_step(self) -> AutoStep | None:
+        """What `numerics.dt = "auto"` chose (solver.timestep), None for a given dt."""
+        if self.numerics.dt != "auto":
+            return None
+        nu = self.numerics
+        top = STABILITY_MARGIN * self.stability_limit * self.contact_time
+        tolerance = DEFAULT_TOLERANCE if nu.tolerance is None else nu.tolerance
+        return auto_ratio(self.particles.k_load, self.particles.k2, nu.integrator,
+                          nu.contact_law, tolerance, top / self.shortest_contact_time)  # fmt: skip
+
+    @property
+    def step(self) -> float:
+        """The fixed time step the run takes: numerics.dt, or the one "auto" chose [s]."""
+        dt = self.numerics.dt
+        if dt != "auto":
+            return dt
+        assert self.auto_step is not None
+        return self.auto_step.ratio * self.shortest_contact_time
+
+    def step_record(self) -> dict:
+        """The step the run takes and how it was set, as results and summaries show it."""
+        auto = self.auto_step
+        record = {"dt": self.step, "dt_over_tc": self.dt_over_tc, "auto": auto is not None}
+        if auto is not None:
+            tol = self.numerics.tolerance
+            record["tolerance"] = DEFAULT_TOLERANCE if tol is None else tol
+            record["restitution_error"] = auto.error
+            record["at_stability_margin"] = auto.limit_reached
+        return record
+
+    @property
     def dt_over_tc(self) -> float:
         """Steps per contact, inverted [-]."""
-        return self.numerics.dt / self.contact_time
+        return self.step / self.contact_time
 
     @property
     def block_reduced_mass(self) -> float:
@@ -279,7 +321,7 @@ class RunConfig(Section):
     @property
     def expected_steps(self) -> float:
         """Upper bound of fixed steps, duration / dt (jumps make it fewer) [-]."""
-        return self.run.duration / self.numerics.dt
+        return self.run.duration / self.step
 
     @property
     def search(self) -> str:
@@ -321,6 +363,7 @@ class RunConfig(Section):
             "top_mass": self.top_mass,
             "contact_time": self.contact_time,
             "contact_time_wall": self.contact_time_for(self.particles.mass),
+            "dt": self.step,
             "dt_over_tc": self.dt_over_tc,
             "stability_limit": self.stability_limit,
             "expected_steps": self.expected_steps,
@@ -385,6 +428,7 @@ ADDED_OPTIONAL = {
     ("particles", "k_tangential"): None,
     ("run", "rheology"): None,
     ("run", "wall_exclusion_d"): 5.0,
+    ("numerics", "tolerance"): None,
 }
 
 

@@ -55,7 +55,7 @@ def make_params(config: RunConfig) -> Params:
         m_top=config.top_mass,
         g=config.drive.gravity,
         g_disks=config.drive.gravity if config.drive.gravity_on_disks else 0.0,
-        dt=config.numerics.dt,
+        dt=config.step,
         law=CONTACT_LAWS[config.numerics.contact_law],
         integrator=INTEGRATORS[config.numerics.integrator],
         free_flight=config.numerics.free_flight,

@@ -5,7 +5,7 @@ checks what concerns more than one section.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -16,6 +16,8 @@ TANGENTIAL_RATIO = 2.0 / 7.0
 #: free disks from which the default splits the force evaluation in two: at 10^4 two parts
 #: run 1.6x faster on two threads and as fast as one part on one; at 10^3 they gain nothing
 PARTITION_FROM = 10_000
+#: default numerics.tolerance of dt = "auto" [-]
+DEFAULT_TOLERANCE = 1e-4
 
 
 class Section(BaseModel):
@@ -149,8 +151,17 @@ class DriveConfig(Section):
 class NumericsConfig(Section):
     """Integration and search."""
 
-    dt: float = Field(
-        1e-7, gt=0.0, le=1.0, description="fixed time step while contacts are active (STEP) [s]"
+    dt: Annotated[float, Field(gt=0.0, le=1.0)] | Literal["auto"] = Field(
+        1e-7,
+        description="fixed time step while contacts are active (STEP) [s], or 'auto': the "
+        "largest step keeping the isolated collision's restitution within numerics.tolerance",
+    )
+    tolerance: float | None = Field(
+        None,
+        ge=1e-8,
+        le=0.5,
+        description="with dt = 'auto': largest restitution error |e - sqrt(K1/K2)| of the "
+        f"isolated collision at any touch phase, default {DEFAULT_TOLERANCE:g} [-]",
     )
     integrator: Literal["verlet", "snoflo1988"] = Field(
         "verlet", description="velocity Verlet, or the thesis's x += v dt + a dt^2/2, v += a dt"
@@ -193,6 +204,12 @@ class NumericsConfig(Section):
         le=1e6,
         description="top-block height at which it has flown off, default 4 (rows + 1) [d]",
     )
+
+    @model_validator(mode="after")
+    def _tolerance_with_auto(self) -> NumericsConfig:
+        if self.tolerance is not None and self.dt != "auto":
+            raise ValueError("numerics.tolerance needs numerics.dt = 'auto'")
+        return self
 
 
 class RunOptions(Section):

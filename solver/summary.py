@@ -106,4 +106,20 @@ def to_table(summary: dict) -> str:
         for line in [head, *body]
     ]
     lines.insert(1, "-" * len(lines[0]))
-    return f"status: {summary['status']}\n" + "\n".join(lines)
+    return f"status: {summary['status']}\n{_step_line(summary)}" + "\n".join(lines)
+
+
+def _step_line(summary: dict) -> str:
+    """'time step: ...' with how it was chosen, or nothing where the summary has no step."""
+    step = summary.get("time_step")
+    if not step:
+        return ""
+    line = f"time step: {step['dt']:.4g} s"
+    if "dt_over_tc" in step:
+        line += f" (dt/t_c = {step['dt_over_tc']:.4g})"
+    if step.get("auto"):
+        line += (
+            f", chosen by dt = 'auto': restitution error {step['restitution_error']:.2g} "
+            f"within the tolerance {step['tolerance']:.2g}"
+        )
+    return line + "\n"

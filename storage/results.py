@@ -1,7 +1,8 @@
 """The results file of a run (HDF5, readable with plain h5py; layout in docs/storage.md).
 
-/ attrs: config (JSON), config_hash, version, status, wall_time [s], error,
-         intervals_capacity, committed_intervals
+/ attrs: config (JSON), config_hash, version, time_step (JSON: dt [s], dt_over_tc, auto,
+         and with auto the tolerance and the restitution error at that step), status,
+         wall_time [s], error, intervals_capacity, committed_intervals
 /intervals/<measurement>  (capacity,) one value per interval, plus t_start and t_end
 /profiles/y_d             (bins,) bin centres [d]
 /profiles/<profile>       (capacity, bins) one profile per interval
@@ -185,8 +186,9 @@ def read_results(run_dir: Path) -> dict:
     with h5py.File(path, "r", locking=False) as f:
         meta = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
         n = int(meta.get("committed_intervals", len(f["intervals"]["t_start"])))
-        if "config" in meta:
-            meta["config"] = json.loads(meta["config"])
+        for key in ("config", "time_step"):
+            if key in meta:
+                meta[key] = json.loads(meta[key])
         held = set(f["intervals"])
         order = ("t_start", "t_end", *measurement_names("inertial_number" in held))
         cols = {c: f["intervals"][c][:n] for c in order if c in held}

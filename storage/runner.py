@@ -67,6 +67,7 @@ class _DirectoryRun:
             "config": self.config_json,
             "config_hash": self.config.content_hash(),
             "version": package_version(),
+            "time_step": self.config.step_record(),
             "status": status,
             "error": error,
             "wall_time": self.wall_time(),

@@ -17,6 +17,8 @@ def load_summary(run_dir: Path) -> dict:
     warmup = min(warmup, max(len(res["intervals"]) - 1, 0))
     summary = summarize(meta["config"], res["intervals"], warmup, meta.get("status", "unknown"))
     summary["wall_time"] = meta.get("wall_time")
+    # results files written before the step was recorded ran at numerics.dt
+    summary["time_step"] = meta.get("time_step") or {"dt": meta["config"]["numerics"]["dt"]}
     if meta.get("error"):
         summary["error"] = meta["error"]
     return summary
