@@ -1,18 +1,21 @@
 """Scaling with the number of free disks, on one and two cores: steps/s, particle-steps/s,
-memory per disk.
+memory per disk, beside LAMMPS on the same cells in the same benchmark run.
 
-    python -m bench.scaling [--out bench/results] [--repeats 3]
+    python -m bench.scaling [--out bench/results] [--repeats 3] [--rounds 2] [--no-lammps]
 
 Cells ~10 rows deep whose width and columns grow with N (jitter 0.02 d, so that columns are
 not copies of each other), 5000 d/s, 15 kPa, default step and default partitions (1 below
 solver.config.PARTITION_FROM free disks, else 2). Each thread count runs in its own process
 (NUMBA_NUM_THREADS is read when Numba starts); each size is timed `repeats` times after a
 warm-up and the best is kept, since other tenants of the machine only ever slow a run down.
+With the bench extra, LAMMPS (bench.lammps_peer: pair gran/hooke, one core) runs every cell
+too; SNOFLO on one core, on two and LAMMPS alternate `rounds` times, each keeping its best.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import subprocess
@@ -20,16 +23,18 @@ import sys
 import time
 from pathlib import Path
 
+from bench.rounds import keep_best
+
 SIZES = [
     (3, 3, 4),
     (4, 10, 10),
     (10, 100, 100),
     (10, 1000, 1000),
     (10, 10000, 10000),
+    (10, 100000, 100000),
 ]  # rows, cols, width
 THREADS = (1, 2)
-#: LAMMPS (2025, pair gran/hooke, the same 2-D scene, skin 0.1 d) per core on this machine
-LAMMPS_PER_CORE = (1.1e7, 1.3e7)
+FIGURE = "particle_steps_per_s"
 
 
 def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None = None) -> dict:
@@ -49,9 +54,9 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
     config = RunConfig.model_validate(data)
     sim = Simulation(config)
     n = config.n_free
-    t = 2e-5 if n > 10_000 else 2e-4
+    t = 1e-5 if n > 100_000 else (2e-5 if n > 10_000 else 2e-4)
     sim.advance_to(t)
-    span = 2e-5 if n > 10_000 else (1e-4 if n > 1000 else 1e-3)
+    span = 1e-5 if n > 100_000 else (2e-5 if n > 10_000 else (1e-4 if n > 1000 else 1e-3))
     walls, steps = [], 0
     for _ in range(repeats):
         steps0 = int(sim.state.counters[0]["steps"])
@@ -83,7 +88,7 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
 def in_fresh_process(code: str, threads: int, *args: str):
     """The JSON that `code` prints last, run in a new Python with `threads` Numba threads
     (NUMBA_NUM_THREADS is read when Numba starts); `args` are its sys.argv[1:]."""
-    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": "1"}
     done = subprocess.run(
         [sys.executable, "-c", code, *args], env=env, check=True, capture_output=True, text=True
     )
@@ -99,7 +104,16 @@ def run_on_threads(threads: int, repeats: int) -> list[dict]:
     return in_fresh_process(code, threads, str(repeats))
 
 
-def chart(results: list[dict], path: Path) -> None:
+def run_lammps() -> list[dict]:
+    """Every size in LAMMPS, in a fresh process on one core (OMP_NUM_THREADS = 1)."""
+    code = (
+        "import json\nfrom bench.scaling import SIZES\nfrom bench.lammps_peer import measure\n"
+        "print(json.dumps([measure(*s, 0.0, overburden=15000.0, jitter=0.02) for s in SIZES]))"
+    )
+    return in_fresh_process(code, 1)
+
+
+def chart(results: list[dict], lammps: list[dict], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,9 +128,10 @@ def chart(results: list[dict], path: Path) -> None:
             "o-",
             label=f"SNOFLO, {threads} core{'s' if threads > 1 else ''}",
         )
-    ax.axhspan(*LAMMPS_PER_CORE, color="0.8", label="LAMMPS, 1 core")
-    ax.axhline(3e7, color="k", ls=":", lw=1, label="goal, 1 core")
-    ax.axhline(1.8 * 3e7, color="k", ls="--", lw=1, label="goal, 2 cores")
+    if lammps:
+        ax.plot([r["disks"] for r in lammps], [r[FIGURE] for r in lammps], "ks--",
+                label="LAMMPS gran/hooke, 1 core")  # fmt: skip
+    ax.axhline(5e7, color="k", ls=":", lw=1, label="goal at 10^5, 1 core")
     ax.set_xscale("log")
     ax.set_xlabel("free disks N")
     ax.set_ylabel("particle-steps per second")
@@ -132,8 +147,22 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="bench/results")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=2, help="alternations of the codes")
+    parser.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS peer")
     args = parser.parse_args(argv)
-    results = [r for threads in THREADS for r in run_on_threads(threads, args.repeats)]
+    with_lammps = not args.no_lammps and importlib.util.find_spec("lammps") is not None
+    results: list[dict] = []
+    lammps: list[dict] = []
+    for _ in range(args.rounds):  # the codes alternate, so a slow spell hits all of them
+        ours = [r for threads in THREADS for r in run_on_threads(threads, args.repeats)]
+        results = keep_best(results, ours, FIGURE)
+        if with_lammps:
+            lammps = keep_best(lammps, run_lammps(), FIGURE)
+    peer = {r["disks"]: r for r in lammps}
+    for r in results:
+        if r["disks"] in peer:
+            r["lammps_particle_steps_per_s"] = peer[r["disks"]][FIGURE]
+            r["over_lammps_per_core"] = r[FIGURE] / r["threads"] / peer[r["disks"]][FIGURE]
     by_size = {}
     for r in results:
         by_size.setdefault(r["disks"], {})[r["threads"]] = r
@@ -141,6 +170,7 @@ def main(argv=None) -> None:
             f"{r['disks']:7d} disks  {r['threads']} thread(s), {r['partitions']} part(s)  "
             f"{r['steps_per_s']:10.0f} steps/s  {r['particle_steps_per_s']:.3g} particle-steps/s"
             f"  {r['bytes_per_disk']:.0f} B/disk"
+            + (f"  {r['over_lammps_per_core']:.2f}x LAMMPS per core" if r["disks"] in peer else "")
         )
     speedup = {
         str(n): rows[2]["particle_steps_per_s"] / rows[1]["particle_steps_per_s"]
@@ -156,13 +186,14 @@ def main(argv=None) -> None:
                 "threads": list(THREADS),
                 "repeats": args.repeats,
                 "speedup_two_cores": speedup,
-                "lammps_per_core": LAMMPS_PER_CORE,
+                "rounds": args.rounds,
                 "results": results,
+                "lammps": lammps,
             },
             indent=2,
         )
     )
-    chart(results, out / "scaling.png")
+    chart(results, lammps, out / "scaling.png")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """Wall seconds per simulated second of the thesis scene (5000 d/s; 2, 15, 40 kPa).
 
-Both modes: modern (walton_braun + verlet, e = 0.7) and faithful (snoflo1988 law +
-integrator, K1/K2 = 0.45). One core (the kernels are serial), compile time excluded. The
+Modes: modern (walton_braun + verlet, e = 0.7), faithful (snoflo1988 law + integrator,
+K1/K2 = 0.45), and modern with numerics.dt = "auto" at the default tolerance 1e-4 and at
+1e-2. One core (the kernels are serial), compile time excluded. The
 peers run in the same benchmark run, after SNOFLO: the 1988 program built with gfortran -O2
 (bench.fortran_peer, the same simulated time at each overburden) and, with the bench extra,
 LAMMPS's gran/hooke on the same nine disks (bench.lammps_peer, 2 x 10^5 steps timed and
@@ -36,7 +37,11 @@ MODES = {
         "numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
         "particles": {"k_unload": 45000 / 0.45},
     },
+    # modern with numerics.dt = "auto" (solver.timestep) at its default and a loose tolerance
+    "auto": {"numerics": {"dt": "auto"}, "particles": {"restitution": 0.7}},
+    "auto_1e-2": {"numerics": {"dt": "auto", "tolerance": 1e-2}, "particles": {"restitution": 0.7}},
 }
+MARKERS = {"modern": "o", "faithful": "s", "auto": "^", "auto_1e-2": "v"}
 OVERBURDENS = (2000, 15000, 40000)
 FIGURE = "wall_per_simulated_s"
 
@@ -64,6 +69,8 @@ def measure(mode: str, overburden: float, duration: float) -> dict:
         "steps": steps,
         "jumps": sum(r["jumps"] for r in rows),
         "ns_per_step": wall / steps * 1e9,
+        "dt": config.step,
+        "dt_over_tc": config.dt_over_tc,
         "stress_ratio": sum(r["stress_ratio"] for r in rows) / len(rows),
         "contact_time_fraction": sum(r["contact_time_fraction"] for r in rows) / len(rows),
     }
@@ -84,7 +91,7 @@ def lammps() -> list[dict]:
     for p in OVERBURDENS:
         r = measure(3, 3, 4, 0.0, span_steps=200_000, overburden=p, jitter=0.0)
         per_step = r["wall_s"] / r["steps"]
-        dt = config_for("modern", p, 1.0).numerics.dt
+        dt = config_for("modern", p, 1.0).step
         out.append({**r, "overburden_pa": p, "wall_per_simulated_s": per_step / dt})
     return out
 
@@ -96,7 +103,7 @@ def chart(results: list[dict], peers: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for mode, marker in (("modern", "o"), ("faithful", "s")):
+    for mode, marker in MARKERS.items():
         rows = [r for r in results if r["mode"] == mode]
         ax.plot(
             [r["overburden_pa"] / 1000 for r in rows],
@@ -114,7 +121,7 @@ def chart(results: list[dict], peers: dict, path: Path) -> None:
     ax.set_yscale("log")
     ax.set_xlabel("overburden [kPa]")
     ax.set_ylabel("wall s per simulated s (one core)")
-    ax.set_title("Thesis scene, 5000 d/s, dt = 1e-7 s")
+    ax.set_title("Thesis scene, 5000 d/s, dt = 1e-7 s unless auto")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -149,7 +156,8 @@ def main(argv=None) -> None:
         r["fortran_wall_per_simulated_s"] = peer["wall_per_simulated_s"]
         r["speedup_over_fortran"] = peer["wall_per_simulated_s"] / r["wall_per_simulated_s"]
         print(
-            f"{r['mode']:9s} {r['overburden_pa']:6.0f} Pa  {r['wall_per_simulated_s']:6.3f} s/s  "
+            f"{r['mode']:9s} {r['overburden_pa']:6.0f} Pa  dt/t_c {r['dt_over_tc']:.3g}  "
+            f"{r['wall_per_simulated_s']:6.3f} s/s  "
             f"{r['ns_per_step']:5.0f} ns/step  S/N {r['stress_ratio']:.3f}  1988 program "
             f"{peer['wall_per_simulated_s']:.2f} s/s: {r['speedup_over_fortran']:.1f}x"
         )
