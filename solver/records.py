@@ -164,6 +164,17 @@ LOOP = np.dtype(
     [
         ("stale", np.bool_),  # the pair list must be rebuilt before the next evaluation
         ("jump_limit", f8),  # after a jump: the largest overlap the next evaluation may see [m]
+        # a Verlet step whose list rebuild overflowed after its move, to be finished once the
+        # list has grown: its start time and length [s], the block's forces before it [N],
+        # its displacement [m] and the work of gravity in it [J]
+        ("pending", np.bool_),
+        ("p_t", f8),
+        ("p_h", f8),
+        ("p_fx", f8),
+        ("p_fy", f8),
+        ("p_dx", f8),
+        ("p_dy", f8),
+        ("p_g_work", f8),
     ]
 )
 

@@ -23,6 +23,7 @@ from .params import Params, make_params
 from .rheology import central_layer
 from .schedule import Boundary, schedule
 from .state import SolverState, initial_state
+from .steps import finish_pending_verlet
 from .workspace import make_workspace
 
 #: steps and jumps per kernel call: progress is reported between calls
@@ -85,7 +86,12 @@ class Simulation:
 
     def _grow_list(self) -> None:
         self.state = _grown(self.state)
+        # a Verlet step that overflowed after its move is pending in `loop`, and the checks
+        # that finish it read what its move noted per part
+        loop, part_sums = self.workspace.loop.copy(), self.workspace.part_sums.copy()
         self.workspace = make_workspace(self.config.n_free, self.params, len(self.state.pair_i))
+        self.workspace.loop[:] = loop
+        self.workspace.part_sums[:] = part_sums
 
     def prime(self) -> None:
         """Build the pair list and the start-of-run forces of a state at t = 0."""
@@ -114,8 +120,13 @@ class Simulation:
         info = records.record(records.INFO)
         while self.time < t_end:
             code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
-            if code == FAIL_LIST_OVERFLOW:
+            while code == FAIL_LIST_OVERFLOW:
                 self._grow_list()
+                if not self.workspace.loop[0]["pending"]:
+                    break
+                # a Verlet step overflowed after its move: finish it before the next one
+                code = finish_pending_verlet(self.state, self.params, self.workspace, info, t_end)
+            if code == FAIL_LIST_OVERFLOW:
                 continue
             if code != OK:
                 raise describe(code, info[0], self.config)

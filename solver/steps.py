@@ -6,11 +6,11 @@ both advance with these, so that both measure the same integrator.
 evaluates them first, at the start of its step, as the thesis's program did.
 """
 
-from .codes import OK
+from .codes import FAIL_LIST_OVERFLOW, OK
 from .events import check_evaluation, end_step, jump_event, rebuild_or_fail
 from .forces import evaluate_forces
 from .integrate import accelerate_disks, kick_disks, move_bodies, top_acceleration
-from .jit import inlined
+from .jit import inlined, kernel
 
 
 @inlined
@@ -38,8 +38,39 @@ def verlet_step(st, prm, ws, info, t_end):
     dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums)
     if stale:
         status = rebuild_or_fail(st, prm, ws, info, t)
+        if status == FAIL_LIST_OVERFLOW:  # the bodies have moved: finish the step after growing
+            loop = ws.loop[0]
+            loop.pending = True
+            loop.p_t, loop.p_h, loop.p_fx, loop.p_fy = t, h, fx_old, fy_old
+            loop.p_dx, loop.p_dy, loop.p_g_work = dx_top, dy_top, g_work
+            return status
         if status != OK:
             return status
+    return _verlet_forces_and_kick(st, prm, ws, info, t, h, t_end, fx_old, fy_old, dx_top,
+                                   dy_top, g_work)  # fmt: skip
+
+
+@kernel
+def finish_pending_verlet(st, prm, ws, info, t_end):
+    """Finish the Verlet step whose list rebuild overflowed after its move (the list has
+    grown since): rebuild, forces, kick, sums. Returns a status code."""
+    loop = ws.loop[0]
+    record = info[0]
+    t = loop.p_t
+    status = rebuild_or_fail(st, prm, ws, record, t)
+    if status != OK:
+        return status
+    loop.pending = False
+    return _verlet_forces_and_kick(st, prm, ws, record, t, loop.p_h, t_end, loop.p_fx, loop.p_fy,
+                                   loop.p_dx, loop.p_dy, loop.p_g_work)  # fmt: skip
+
+
+@inlined
+def _verlet_forces_and_kick(st, prm, ws, info, t, h, t_end, fx_old, fy_old, dx_top, dy_top,
+                            g_work):  # fmt: skip
+    """The rest of a Verlet step after its move (and list rebuild): forces at the new x,
+    v += (a + a_new) h / 2, the block's work, the step's sums and checks."""
+    top = st.top[0]
     evaluate_forces(st, prm, ws, h, 0.5 * h)
     ev = ws.ev[0]
     kick_disks(st, prm, ws, h)

@@ -83,3 +83,46 @@ def test_overlap_counting_of_multi_contacts_includes_the_force_counting(short_th
         # every active contact is an overlap, so a multi-contact is a multi-overlap too
         assert row["multi_overlap_time_fraction"] >= row["multi_contact_time_fraction"] > 0
         assert row["multi_overlap_time_fraction"] <= 1.0
+
+
+@pytest.mark.parametrize(
+    "numerics",
+    [
+        # without jumps a Verlet list is only rebuilt after a move
+        {"integrator": "verlet", "free_flight": False},
+        {"integrator": "verlet", "free_flight": False, "partitions": 2},
+        {"integrator": "verlet"},
+        {"integrator": "snoflo1988", "max_energy_created": 10.0},
+    ],
+)
+def test_a_pair_list_that_overflows_mid_run_grows_and_changes_nothing(numerics, monkeypatch):
+    # the list is cut to what the first build needed, so that later rebuilds overflow; a
+    # Verlet rebuild overflows after its move, and that step is finished once the list grew
+    from snoflo.solver.workspace import make_workspace
+
+    config = thesis(
+        scene={"width": 40, "rows": 6, "cols": 40, "jitter": 0.02},
+        numerics=numerics,
+        run={"duration": 0.002, "interval": 0.001},
+    )
+    finished = []
+    real = run_module.finish_pending_verlet
+    monkeypatch.setattr(
+        run_module, "finish_pending_verlet", lambda *a: finished.append(1) or real(*a)
+    )
+    roomy, tight = Simulation(config), Simulation(config)
+    n = tight.state.n_pairs
+    st = tight.state
+    tight.state = st._replace(
+        pair_i=st.pair_i[:n].copy(), pair_j=st.pair_j[:n].copy(), pair_hist=st.pair_hist[:n].copy()
+    )
+    tight.workspace = make_workspace(config.n_free, tight.params, n)
+    a, b = roomy.run().intervals, tight.run().intervals
+    assert len(tight.state.pair_i) > n  # it did overflow and grow
+    if not numerics.get("free_flight", True):
+        assert finished
+    if numerics["integrator"] == "snoflo1988":  # it rebuilds at the start of a step
+        assert not finished
+    assert [r["measurements"] for r in a] == [r["measurements"] for r in b]
+    assert np.array_equal(roomy.state.pos, tight.state.pos)
+    assert np.array_equal(roomy.state.vel, tight.state.vel)
