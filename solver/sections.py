@@ -5,9 +5,18 @@ checks what concerns more than one section.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
 
 MAX_PARTITIONS = 64
 #: default k_t / K1: 2/7, the ratio Silbert et al., Phys. Rev. E 64, 051302 (2001) use with
@@ -148,6 +157,10 @@ class DriveConfig(Section):
         return self
 
 
+#: a fixed time step [s]
+_STEP = TypeAdapter(Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)])
+
+
 class NumericsConfig(Section):
     """Integration and search."""
 
@@ -204,6 +217,19 @@ class NumericsConfig(Section):
         le=1e6,
         description="top-block height at which it has flown off, default 4 (rows + 1) [d]",
     )
+
+    @field_validator("dt", mode="wrap")
+    @classmethod
+    def _step_or_auto(cls, value: Any, handler: Any) -> float | str:
+        """'auto', or a step checked as a float alone: one error for a bad step, not one per
+        member of the union."""
+        if value == "auto":
+            return "auto"
+        try:
+            return _STEP.validate_python(value)
+        except ValidationError as err:
+            first = err.errors()[0]
+            raise PydanticCustomError(first["type"], first["msg"], first.get("ctx")) from None
 
     @model_validator(mode="after")
     def _tolerance_with_auto(self) -> NumericsConfig:
