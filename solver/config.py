@@ -35,9 +35,9 @@ MAX_STEPS = 10**12
 MAX_BOUNDARIES = 10**6
 #: largest memory one run may need; a worker on a 24 GiB machine runs two at once [bytes]
 MAX_RUN_BYTES = 4 * 2**30
-#: measured memory per free disk at 10^5 disks: state, pair list, cells, copies
-#: (bench.checkpoints) [bytes]
-BYTES_PER_DISK = 900
+#: memory per free disk: state, pair list, workspace (bench.scaling measures 506 at 10^5
+#: and 10^6 disks, before the list has had to grow) [bytes]
+BYTES_PER_DISK = 600
 #: per wall disk (floor and block rows) [bytes]
 BYTES_PER_WALL_DISK = 64
 #: per completed interval in the run record, beside its profiles: the row as a dict [bytes]

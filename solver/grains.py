@@ -292,7 +292,8 @@ def _spin_free(alpha, lo, hi):
 
 
 def carry_tangential(new_tan, m, old_tan, old):
-    """A rebuilt list's entry m takes the stretch of the old list's entry `old`."""
+    """A rebuilt list's entry m takes the stretch of the old list's entry `old` (0 when
+    old < 0: a new pair); in place when new_tan is old_tan."""
     raise NotImplementedError("compiled only")
 
 
@@ -303,23 +304,6 @@ def _carry_tangential(new_tan, m, old_tan, old):
 
     def rough(new_tan, m, old_tan, old):
         new_tan[m] = old_tan[old] if old >= 0 else 0.0
-
-    return rough
-
-
-def copy_tangential(dst, src, n):
-    """dst[:n] = src[:n] (the rebuilt list's stretches into the state)."""
-    raise NotImplementedError("compiled only")
-
-
-@overload(copy_tangential)
-def _copy_tangential(dst, src, n):
-    if _none(dst):
-        return lambda dst, src, n: None
-
-    def rough(dst, src, n):
-        for p in range(n):
-            dst[p] = src[p]
 
     return rough
 

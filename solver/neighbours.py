@@ -10,7 +10,7 @@ import math
 
 from .contact import reset_history
 from .geometry import min_image, partner_position
-from .grains import carry_tangential, copy_tangential
+from .grains import carry_tangential
 from .jit import inlined, kernel
 
 
@@ -156,9 +156,9 @@ def _sort_into_cells(pos, top, prm, ws):
 
 @inlined
 def _build_list(st, prm, ws, nx, ny):
-    """The new list into ws.list_*, with the history of pairs already listed; returns its
-    length, -1 if it does not fit."""
-    pair_i, pair_j, hist = st.pair_i, st.pair_j, st.pair_hist
+    """The new list into ws.list_i and ws.list_j, and into ws.list_src the old entry of each
+    pair already listed (-1 for a new pair); returns its length, -1 if it does not fit."""
+    pair_i, pair_j = st.pair_i, st.pair_j
     n_pairs = st.counters[0].n_pairs
     capacity = pair_i.shape[0]
     m = 0
@@ -175,14 +175,35 @@ def _build_list(st, prm, ws, nx, ny):
             ws.list_j[m] = j
             while old < n_pairs and (pair_i[old] < i or (pair_i[old] == i and pair_j[old] < j)):
                 old += 1
-            if old < n_pairs and pair_i[old] == i and pair_j[old] == j:
-                ws.list_hist[m] = hist[old]
-                carry_tangential(ws.list_tan, m, st.pair_tan, old)
-            else:
-                reset_history(ws.list_hist[m])
-                carry_tangential(ws.list_tan, m, st.pair_tan, -1)
+            found = old < n_pairs and pair_i[old] == i and pair_j[old] == j
+            ws.list_src[m] = old if found else -1
             m += 1
     return m
+
+
+@inlined
+def _carry_histories(st, ws, m):
+    """The new list of m entries into the state: its pairs, and each kept pair's history moved
+    in place from its old entry src[p] to its new entry p (new pairs, src[p] = -1, reset).
+
+    Old and new lists are both sorted by (i, j), so src rises with p over the kept pairs: an
+    entry moving down (src[p] > p, ascending) never reads a slot a lower one wrote, nor one
+    moving up (src[p] < p, descending) a slot a higher one wrote; a new pair's slot is no
+    longer the source of any entry not yet moved when the descending pass reaches it."""
+    hist, tan, src = st.pair_hist, st.pair_tan, ws.list_src
+    for p in range(m):
+        st.pair_i[p] = ws.list_i[p]
+        st.pair_j[p] = ws.list_j[p]
+        if src[p] > p:
+            hist[p] = hist[src[p]]
+            carry_tangential(tan, p, tan, src[p])
+    for p in range(m - 1, -1, -1):
+        if src[p] < 0:
+            reset_history(hist[p])
+            carry_tangential(tan, p, tan, -1)
+        elif src[p] < p:
+            hist[p] = hist[src[p]]
+            carry_tangential(tan, p, tan, src[p])
 
 
 @kernel
@@ -198,11 +219,7 @@ def rebuild_list(st, prm, ws):
     m = _build_list(st, prm, ws, nx, ny)
     if m < 0:
         return -1
-    for p in range(m):
-        st.pair_i[p] = ws.list_i[p]
-        st.pair_j[p] = ws.list_j[p]
-        st.pair_hist[p] = ws.list_hist[p]
-    copy_tangential(st.pair_tan, ws.list_tan, m)
+    _carry_histories(st, ws, m)
     for i in range(st.pos.shape[0]):
         st.ref_pos[i, 0] = st.pos[i, 0]
         st.ref_pos[i, 1] = st.pos[i, 1]

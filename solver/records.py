@@ -164,17 +164,22 @@ LOOP = np.dtype(
     [
         ("stale", np.bool_),  # the pair list must be rebuilt before the next evaluation
         ("jump_limit", f8),  # after a jump: the largest overlap the next evaluation may see [m]
-        # a Verlet step whose list rebuild overflowed after its move, to be finished once the
-        # list has grown: its start time and length [s], the block's forces before it [N],
-        # its displacement [m] and the work of gravity in it [J]
+    ]
+)
+
+#: a Verlet step whose list rebuild overflowed after its move, to be finished once the list
+#: has grown: its start time and length [s], the block's forces before it [N], its
+#: displacement [m] and the work of gravity in it [J]
+PENDING = np.dtype(
+    [
         ("pending", np.bool_),
-        ("p_t", f8),
-        ("p_h", f8),
-        ("p_fx", f8),
-        ("p_fy", f8),
-        ("p_dx", f8),
-        ("p_dy", f8),
-        ("p_g_work", f8),
+        ("t", f8),
+        ("h", f8),
+        ("fx", f8),
+        ("fy", f8),
+        ("dx", f8),
+        ("dy", f8),
+        ("g_work", f8),
     ]
 )
 

@@ -86,12 +86,12 @@ class Simulation:
 
     def _grow_list(self) -> None:
         self.state = _grown(self.state)
-        # a Verlet step that overflowed after its move is pending in `loop`, and the checks
-        # that finish it read what its move noted per part
-        loop, part_sums = self.workspace.loop.copy(), self.workspace.part_sums.copy()
+        # a Verlet step that overflowed after its move is pending, and the checks that finish
+        # it read what its move noted per part (and the loop's flags)
+        old = self.workspace
         self.workspace = make_workspace(self.config.n_free, self.params, len(self.state.pair_i))
-        self.workspace.loop[:] = loop
-        self.workspace.part_sums[:] = part_sums
+        for name in ("loop", "pending", "part_sums"):
+            getattr(self.workspace, name)[:] = getattr(old, name)
 
     def prime(self) -> None:
         """Build the pair list and the start-of-run forces of a state at t = 0."""
@@ -122,7 +122,7 @@ class Simulation:
             code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
             while code == FAIL_LIST_OVERFLOW:
                 self._grow_list()
-                if not self.workspace.loop[0]["pending"]:
+                if not self.workspace.pending[0]["pending"]:
                     break
                 # a Verlet step overflowed after its move: finish it before the next one
                 code = finish_pending_verlet(self.state, self.params, self.workspace, info, t_end)

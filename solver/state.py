@@ -17,7 +17,7 @@ from .config import RunConfig
 #: integer type of the pair list's disk ids (half the bytes of int64 per entry streamed)
 PAIR_DTYPE = np.int32
 #: pair-list capacity per free disk for a Verlet list, before it has to grow
-LIST_SLOTS_PER_DISK = 6
+LIST_SLOTS_PER_DISK = 4
 
 
 class SolverState(NamedTuple):

@@ -38,31 +38,48 @@ def verlet_step(st, prm, ws, info, t_end):
     dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums)
     if stale:
         status = rebuild_or_fail(st, prm, ws, info, t)
-        if status == FAIL_LIST_OVERFLOW:  # the bodies have moved: finish the step after growing
-            loop = ws.loop[0]
-            loop.pending = True
-            loop.p_t, loop.p_h, loop.p_fx, loop.p_fy = t, h, fx_old, fy_old
-            loop.p_dx, loop.p_dy, loop.p_g_work = dx_top, dy_top, g_work
-            return status
         if status != OK:
+            if status == FAIL_LIST_OVERFLOW:  # the bodies have moved: finish after growing
+                _keep_pending(ws.pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work)
             return status
-    return _verlet_forces_and_kick(st, prm, ws, info, t, h, t_end, fx_old, fy_old, dx_top,
-                                   dy_top, g_work)  # fmt: skip
+    # the same as _verlet_forces_and_kick, written out: through the helper the step of a
+    # 10^3-disk scene ran 5 % slower
+    evaluate_forces(st, prm, ws, h, 0.5 * h)
+    ev = ws.ev[0]
+    kick_disks(st, prm, ws, h)
+    ay_top = top_acceleration(ev.fy, prm)
+    top.vy += 0.5 * (top.ay + ay_top) * h
+    top.ay = ay_top
+    top.fx = ev.fx
+    top.fy = ev.fy
+    work = -0.5 * ((fx_old + ev.fx) * dx_top + (fy_old + ev.fy) * dy_top) + g_work
+    status = check_evaluation(st, ws, info, t)
+    if status != OK:
+        return status
+    return end_step(st, prm, ws, info, t, h, t_end, top.y, work)
+
+
+@kernel
+def _keep_pending(pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work):
+    """Note a Verlet step stopped after its move (a real call: the path is cold)."""
+    p = pending[0]
+    p.pending = True
+    p.t, p.h, p.fx, p.fy = t, h, fx_old, fy_old
+    p.dx, p.dy, p.g_work = dx_top, dy_top, g_work
 
 
 @kernel
 def finish_pending_verlet(st, prm, ws, info, t_end):
     """Finish the Verlet step whose list rebuild overflowed after its move (the list has
     grown since): rebuild, forces, kick, sums. Returns a status code."""
-    loop = ws.loop[0]
+    p = ws.pending[0]
     record = info[0]
-    t = loop.p_t
-    status = rebuild_or_fail(st, prm, ws, record, t)
+    status = rebuild_or_fail(st, prm, ws, record, p.t)
     if status != OK:
         return status
-    loop.pending = False
-    return _verlet_forces_and_kick(st, prm, ws, record, t, loop.p_h, t_end, loop.p_fx, loop.p_fy,
-                                   loop.p_dx, loop.p_dy, loop.p_g_work)  # fmt: skip
+    p.pending = False
+    return _verlet_forces_and_kick(st, prm, ws, record, p.t, p.h, t_end, p.fx, p.fy, p.dx, p.dy,
+                                   p.g_work)  # fmt: skip
 
 
 @inlined

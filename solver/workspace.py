@@ -30,9 +30,10 @@ class Workspace(NamedTuple):
     part_sums: np.ndarray  #: (R,) records.PART, each part's disk loop of a move
     ev: np.ndarray  #: (1,) records.EVAL, the last force evaluation
     loop: np.ndarray  #: (1,) records.LOOP, the time loop's flags
+    pending: np.ndarray  #: (1,) records.PENDING, a Verlet step stopped by a list overflow
     list_i: np.ndarray  #: (P,) int32 new list under construction
     list_j: np.ndarray  #: (P,) int32
-    list_hist: np.ndarray  #: (P,) records.HIST
+    list_src: np.ndarray  #: (P,) int32 each new entry's old entry, -1 for a new pair
     cell_start: np.ndarray  #: (C + 1,) int64 first slot of each cell
     cell_fill: np.ndarray  #: (C,) int64 fill pointer of each cell
     cell_of: np.ndarray  #: (N,) int64 cell of each disk
@@ -40,7 +41,6 @@ class Workspace(NamedTuple):
     candidates: np.ndarray  #: (MAX_CANDIDATES,) int64 partners of one disk
     trq: np.ndarray | None  #: (N,) torques [N m] (friction only)
     spill_trq: np.ndarray | None  #: (P,) torques spilled onto higher parts [N m] (friction, R > 1)
-    list_tan: np.ndarray | None  #: (P,) tangential stretch of the new list [m] (friction only)
 
 
 def max_cells(prm: Params) -> int:
@@ -68,9 +68,10 @@ def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
         part_sums=np.zeros(prm.parts, dtype=rec.PART),
         ev=rec.record(rec.EVAL),
         loop=loop,
+        pending=rec.record(rec.PENDING),
         list_i=np.zeros(capacity, dtype=PAIR_DTYPE),
         list_j=np.zeros(capacity, dtype=PAIR_DTYPE),
-        list_hist=np.zeros(capacity, dtype=rec.HIST),
+        list_src=np.zeros(capacity, dtype=PAIR_DTYPE),
         cell_start=np.zeros(cells + 1, dtype=np.int64),
         cell_fill=np.zeros(cells, dtype=np.int64),
         cell_of=np.zeros(n_free, dtype=np.int64),
@@ -78,5 +79,4 @@ def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
         candidates=np.zeros(MAX_CANDIDATES, dtype=np.int64),
         trq=np.zeros(n_free) if rough else None,
         spill_trq=np.zeros(spill) if rough else None,
-        list_tan=np.zeros(capacity) if rough else None,
     )

@@ -170,7 +170,7 @@ def test_a_run_that_needs_none_of_it_carries_none_of_it(tmp_path):
     smooth = Simulation(RunConfig.model_validate({"run": RUN}))
     st, ws = smooth.state, smooth.workspace
     assert st.radius is None and st.omega is None and st.alpha is None and st.pair_tan is None
-    assert ws.trq is None and ws.spill_trq is None and ws.list_tan is None
+    assert ws.trq is None and ws.spill_trq is None
     run_to_directory(RunConfig.model_validate({"run": RUN}), tmp_path / "smooth")
     with h5py.File(checkpoint_paths(tmp_path / "smooth")[0][1]) as f:
         assert set(f["state"]) == set(st.arrays()) and "omega" not in f["state"]

@@ -52,8 +52,13 @@ def assert_same_run(a, b):
             assert np.array_equal(x[key], y[key], equal_nan=True), key
     for name in ra["profiles"]:
         np.testing.assert_array_equal(ra["profiles"][name], rb["profiles"][name])
-    for name, x in final_state(a)._asdict().items():
-        np.testing.assert_array_equal(x, getattr(final_state(b), name), err_msg=name)
+    sa, sb = final_state(a), final_state(b)
+    live = int(sa.counters[0]["n_pairs"])  # a list's spare capacity is no part of the run
+    for name, x in sa._asdict().items():
+        y = getattr(sb, name)
+        if name.startswith("pair_") and x is not None and y is not None:
+            x, y = x[:live], y[:live]
+        np.testing.assert_array_equal(x, y, err_msg=name)
     if (a / "trajectory.h5").exists():
         with h5py.File(a / "trajectory.h5") as fa, h5py.File(b / "trajectory.h5") as fb:
             pa = fa["particles/disks/position/value"][()]
