@@ -42,21 +42,8 @@ def verlet_step(st, prm, ws, info, t_end):
             if status == FAIL_LIST_OVERFLOW:  # the bodies have moved: finish after growing
                 _keep_pending(ws.pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work)
             return status
-    # the same as _verlet_forces_and_kick, written out: through the helper the step of a
-    # 10^3-disk scene ran 5 % slower
-    evaluate_forces(st, prm, ws, h, 0.5 * h)
-    ev = ws.ev[0]
-    kick_disks(st, prm, ws, h)
-    ay_top = top_acceleration(ev.fy, prm)
-    top.vy += 0.5 * (top.ay + ay_top) * h
-    top.ay = ay_top
-    top.fx = ev.fx
-    top.fy = ev.fy
-    work = -0.5 * ((fx_old + ev.fx) * dx_top + (fy_old + ev.fy) * dy_top) + g_work
-    status = check_evaluation(st, ws, info, t)
-    if status != OK:
-        return status
-    return end_step(st, prm, ws, info, t, h, t_end, top.y, work)
+    return _verlet_forces_and_kick(st, prm, ws, info, t, h, t_end, fx_old, fy_old, dx_top,
+                                   dy_top, g_work)  # fmt: skip
 
 
 @kernel
