@@ -166,8 +166,9 @@ class NumericsConfig(Section):
 
     dt: Annotated[float, Field(gt=0.0, le=1.0)] | Literal["auto"] = Field(
         1e-7,
-        description="fixed time step while contacts are active (STEP) [s], or 'auto': the "
-        "largest step keeping the isolated collision's restitution within numerics.tolerance",
+        description="fixed time step while contacts are active (STEP), or 'auto': the "
+        "largest step keeping the isolated collision's restitution within numerics.tolerance "
+        "[s]",
     )
     tolerance: float | None = Field(
         None,
