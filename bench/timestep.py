@@ -19,23 +19,13 @@ import numpy as np
 from pydantic import ValidationError
 
 from snoflo.solver import RunConfig
-from snoflo.solver.collision import collide
-from snoflo.solver.timestep import PHASES
+from snoflo.solver.timestep import PHASES, phase_errors
 
 K1, E = 45000.0, 0.7
 K2, MASS = K1 / E**2, 5e-7
 T_C = 0.5 * math.pi * (math.sqrt(0.5 * MASS / K1) + math.sqrt(0.5 * MASS / K2))
 RANGES = {"verlet": (1e-3, 0.45), "snoflo1988": (1e-5, 0.05)}
 TOLERANCES = (1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
-
-
-def errors(integrator: str, ratio: float) -> list[float]:
-    """|e - sqrt(K1/K2)| at each touch phase k / PHASES, at dt = ratio t_c."""
-    dt = ratio * T_C
-    return [
-        abs(collide(K1, K2, MASS, dt, 1.0, integrator, phase=k / PHASES)["restitution"] - E)
-        for k in range(PHASES)
-    ]
 
 
 def chosen(integrator: str) -> list[dict]:
@@ -92,7 +82,7 @@ def main(argv=None) -> None:
         ratios = np.geomspace(lo, hi, 121)
         doc["integrators"][integrator] = {
             "dt_over_tc": ratios.tolist(),
-            "errors": [errors(integrator, float(r)) for r in ratios],
+            "errors": [phase_errors(K1, K2, float(r), integrator) for r in ratios],
             "chosen": chosen(integrator),
         }
         for c in doc["integrators"][integrator]["chosen"]:

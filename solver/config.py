@@ -239,8 +239,7 @@ class RunConfig(Section):
         auto = self.auto_step
         record = {"dt": self.step, "dt_over_tc": self.dt_over_tc, "auto": auto is not None}
         if auto is not None:
-            tol = self.numerics.tolerance
-            record["tolerance"] = DEFAULT_TOLERANCE if tol is None else tol
+            record["tolerance"] = auto.tolerance
             record["restitution_error"] = auto.error
             record["at_stability_margin"] = auto.limit_reached
         return record

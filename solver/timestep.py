@@ -34,23 +34,23 @@ class AutoStep:
 
     ratio: float  #: dt / t_c of the shortest contact [-]
     error: float  #: worst restitution error over the touch phases at that step [-]
+    tolerance: float  #: the bound it was chosen for [-]
     limit_reached: bool  #: True when the scan stopped at the stability margin, not the error
 
 
-def restitution_error(k1, k2, ratio, integrator, law) -> float:
-    """Worst |e - sqrt(K1/K2)| of the head-on collision of two free disks over PHASES touch
-    phases, at dt = ratio t_c [-]."""
+def phase_errors(k1, k2, ratio, integrator, law="walton_braun") -> list[float]:
+    """|e - sqrt(K1/K2)| of the head-on collision of two free disks at each of the PHASES
+    touch phases k / PHASES, at dt = ratio t_c (inf where the collision never ends) [-]."""
     from .collision import collide
 
     mass, d = 1e-6, 1e-3
     t_c = 0.5 * math.pi * (math.sqrt(0.5 * mass / k1) + math.sqrt(0.5 * mass / k2))
-    exact = math.sqrt(k1 / k2)
-    worst = 0.0
+    out = []
     for k in range(PHASES):
         r = collide(k1, k2, mass, ratio * t_c, 1.0, integrator, law, diameter=d, phase=k / PHASES)
         e = r["restitution"]
-        worst = max(worst, abs(e - exact) if math.isfinite(e) else math.inf)
-    return worst
+        out.append(abs(e - r["analytic_restitution"]) if math.isfinite(e) else math.inf)
+    return out
 
 
 def _grid(k: int) -> float:
@@ -62,22 +62,26 @@ def auto_ratio(k1: float, k2: float, integrator: str, law: str, tolerance: float
                top: float) -> AutoStep:  # fmt: skip
     """The largest grid dt/t_c up to `top` below which every grid step keeps the collision's
     restitution error within `tolerance`; ValueError if even the smallest step does not."""
+
+    def error(k: int) -> float:
+        return max(phase_errors(k1, k2, _grid(k), integrator, law))
+
     k_start = round(math.log10(START_RATIO / SMALLEST_RATIO) * GRID_PER_DECADE)
     k_top = math.floor(math.log10(top / SMALLEST_RATIO) * GRID_PER_DECADE)
     k = min(k_start, k_top)
-    while restitution_error(k1, k2, _grid(k), integrator, law) > tolerance:
+    err = error(k)
+    while err > tolerance:
         if k == 0:
-            err = restitution_error(k1, k2, SMALLEST_RATIO, integrator, law)
             raise ValueError(
                 f"numerics.dt = 'auto': the {integrator} integrator keeps the restitution error "
                 f"within numerics.tolerance = {tolerance:g} at no step down to dt/t_c = "
                 f"{SMALLEST_RATIO:g} ({err:.3g} there): raise the tolerance or give dt"
             )
         k = max(k - GRID_PER_DECADE, 0)
-    error = restitution_error(k1, k2, _grid(k), integrator, law)
+        err = error(k)
     while k < k_top:
-        nxt = restitution_error(k1, k2, _grid(k + 1), integrator, law)
+        nxt = error(k + 1)
         if nxt > tolerance:
-            return AutoStep(_grid(k), error, False)
-        k, error = k + 1, nxt
-    return AutoStep(_grid(k), error, True)
+            return AutoStep(_grid(k), err, tolerance, False)
+        k, err = k + 1, nxt
+    return AutoStep(_grid(k), err, tolerance, True)
