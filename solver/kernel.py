@@ -26,12 +26,18 @@ def advance(st, prm, ws, info, t_end, max_events):
     record = info[0]
     clock = st.clock[0]
     events = 0
+    # one loop per integrator: a branch between the two inside one loop made the 1988 step
+    # 12 % slower on the thesis scene (measured), both steps being inlined into it
+    if prm.integrator == INT_VERLET:
+        while clock.t < t_end and events < max_events:
+            events += 1
+            status = verlet_step(st, prm, ws, record, t_end)
+            if status != OK:
+                return status
+        return OK
     while clock.t < t_end and events < max_events:
         events += 1
-        if prm.integrator == INT_VERLET:
-            status = verlet_step(st, prm, ws, record, t_end)
-        else:
-            status = snoflo1988_step(st, prm, ws, record, t_end)
+        status = snoflo1988_step(st, prm, ws, record, t_end)
         if status != OK:
             return status
     return OK

@@ -1,17 +1,24 @@
-"""Pair lists: every pair for small scenes, a cell-built Verlet list for large ones.
+"""Pair lists: every pair (the static list), or a Verlet list of the pairs within reach.
 
 Both are sorted by (i, partner) with i a free disk and partner > i (free) or a wall disk, and
 carry the per-pair contact history row by row. A Verlet list holds every pair within the
 largest diameter + skin when it is built and stays valid while no disk (nor the top row) has
-moved more than skin / 2.
+moved more than skin / 2. Scenes of up to PAIR_SEARCH_MAX_DISKS free disks find its pairs by
+checking every pair, larger ones through a grid of cells: both searches apply the same test
+to the same differences, so they build the same list and the runs are the same bit for bit.
 """
 
 import math
 
 from .contact import reset_history
-from .geometry import min_image, partner_position
+from .geometry import min_image, partner_position, wall_position
 from .grains import carry_tangential
 from .jit import inlined, kernel
+
+#: free disks up to which a Verlet list is searched pair by pair: on the nine-disk thesis
+#: scene that takes two thirds of the cell search's time, the two are even at about 16
+#: disks, and at 40 the cells take half the time (measured rebuilds)
+PAIR_SEARCH_MAX_DISKS = 12
 
 
 @inlined
@@ -128,6 +135,45 @@ def _candidates(i, pos, top, prm, cell_of, cell_start, cell_disks, nx, ny, buf):
     return n
 
 
+@kernel
+def _candidates_all(i, pos, top, prm, buf):
+    """Partners of disk i within d + skin, ascending, into `buf`, by checking every free
+    disk above i and every wall disk of a row within reach; returns their count, -1 if `buf`
+    is full.
+
+    `top` is the (1,) records.TOP array.
+    """
+    n_free = pos.shape[0]
+    period = prm.period
+    reach = prm.reach + prm.skin
+    reach2 = reach * reach
+    xi = pos[i, 0]
+    yi = pos[i, 1]
+    n = 0
+    for j in range(i + 1, n_free):
+        dx = min_image(pos[j, 0] - xi, period)
+        dy = pos[j, 1] - yi
+        if dx * dx + dy * dy < reach2:
+            if n >= buf.shape[0]:
+                return -1
+            buf[n] = j
+            n += 1
+    for row in range(2):
+        y_row = 0.0 if row == 0 else top[0].y
+        if abs(y_row - yi) >= reach:  # then dy^2 >= reach^2 too: the cells' test skips it alike
+            continue
+        for w in range(row * prm.n_wall, (row + 1) * prm.n_wall):
+            xj, yj = wall_position(w, prm.n_wall, prm.d, period, prm.x_floor, top[0].x, top[0].y)
+            dx = min_image(xj - xi, period)
+            dy = yj - yi
+            if dx * dx + dy * dy < reach2:
+                if n >= buf.shape[0]:
+                    return -1
+                buf[n] = n_free + w
+                n += 1
+    return n
+
+
 @inlined
 def _sort_into_cells(pos, top, prm, ws):
     """Bin the disks into cells of side >= d + skin up to the top row; returns (nx, ny)."""
@@ -155,18 +201,22 @@ def _sort_into_cells(pos, top, prm, ws):
 
 
 @inlined
-def _build_list(st, prm, ws, nx, ny):
+def _build_list(st, prm, ws, by_cells, nx, ny):
     """The new list into ws.list_i and ws.list_j, and into ws.list_src the old entry of each
-    pair already listed (-1 for a new pair); returns its length, -1 if it does not fit."""
+    pair already listed (-1 for a new pair); returns its length, -1 if it does not fit.
+
+    `by_cells`: search the (nx, ny) cells the disks were sorted into, else every pair."""
     pair_i, pair_j = st.pair_i, st.pair_j
     n_pairs = st.counters[0].n_pairs
     capacity = pair_i.shape[0]
     m = 0
     old = 0
     for i in range(st.pos.shape[0]):
-        n = _candidates(
-            i, st.pos, st.top, prm, ws.cell_of, ws.cell_start, ws.cell_disks, nx, ny, ws.candidates
-        )
+        if by_cells:
+            n = _candidates(i, st.pos, st.top, prm, ws.cell_of, ws.cell_start, ws.cell_disks, nx,
+                            ny, ws.candidates)  # fmt: skip
+        else:
+            n = _candidates_all(i, st.pos, st.top, prm, ws.candidates)
         if n < 0 or m + n > capacity:
             return -1
         for a in range(n):
@@ -215,8 +265,11 @@ def rebuild_list(st, prm, ws):
     too small (the state is then untouched).
     """
     top = st.top[0]
-    nx, ny = _sort_into_cells(st.pos, top, prm, ws)
-    m = _build_list(st, prm, ws, nx, ny)
+    by_cells = st.pos.shape[0] > PAIR_SEARCH_MAX_DISKS
+    nx = ny = 0
+    if by_cells:
+        nx, ny = _sort_into_cells(st.pos, top, prm, ws)
+    m = _build_list(st, prm, ws, by_cells, nx, ny)
     if m < 0:
         return -1
     _carry_histories(st, ws, m)

@@ -39,7 +39,7 @@ def test_kernel_call_size_does_not_change_the_run(short_thesis, monkeypatch):
         assert np.array_equal(x, y)
 
 
-@pytest.mark.parametrize("scene", [{}, {"width": 10, "rows": 4, "cols": 10}])
+@pytest.mark.parametrize("scene", [{}, {"width": 10, "rows": 4, "cols": 10}])  # pairs, cells
 def test_all_pairs_and_cell_list_give_the_same_trajectory(scene):
     runs = {}
     for search in ("all_pairs", "cell_list"):
