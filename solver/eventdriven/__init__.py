@@ -1,4 +1,5 @@
 """The event-driven method for hard disks: exact flights between instantaneous collisions.
 
 `predict`: when two bodies in free flight first touch.
+`collide`: the velocities after a collision, and the collapse guard's restitution.
 """
