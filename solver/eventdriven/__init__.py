@@ -2,4 +2,5 @@
 
 `predict`: when two bodies in free flight first touch.
 `collide`: the velocities after a collision, and the collapse guard's restitution.
+`calendar`: each body's next event in a binary heap.
 """
