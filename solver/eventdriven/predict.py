@@ -14,19 +14,20 @@ leave a quadratic, solved in closed form.
 
 The general case never misses a root: the roots of f' split [0, t_max] into pieces on
 which f is monotone, so that each piece holds at most one root and a sign change at its
-ends finds it; f' is split the same way at the roots of f'', a quadratic. Each root is then
-bisected down to adjacent floats, and the time returned is the end of the last bracket at
-which f <= 0: at or just after the touch, never before it. The quadratic's closed form is
-within round-off of the touch.
+ends finds it; f' is split the same way at the roots of f'', a quadratic. Each root's
+bracket is then shrunk (false position, then bisection) down to adjacent floats, and the
+time returned is the end of the last bracket at which f <= 0: at or just after the touch,
+never before it. The quadratic's closed form is within round-off of the touch.
 """
 
 import math
 
 from ..jit import inlined, kernel
 
-#: bisections of a bracket: far more than the ~60 that reach adjacent floats from any
-#: bracket of normal floats; a bracket stops early once it cannot shrink
-MAX_BISECTIONS = 200
+#: steps of a bracket: the Illinois rule reaches adjacent floats in about ten; bisection,
+#: which takes over after FALSE_POSITION_STEPS, in about 60 from any bracket of normal floats
+MAX_STEPS = 200
+FALSE_POSITION_STEPS = 40
 
 
 @inlined
@@ -41,27 +42,45 @@ def _slope(c4, c3, c2, c1, t):
 
 
 @inlined
-def _bisect_quartic(c4, c3, c2, c1, c0, lo, hi, slope):
+def _value(c4, c3, c2, c1, c0, t, slope):
+    return _slope(c4, c3, c2, c1, t) if slope else _poly(c4, c3, c2, c1, c0, t)
+
+
+@inlined
+def _bracket_root(c4, c3, c2, c1, c0, lo, hi, slope):
     """Point of [lo, hi] where the quartic (slope=False) or its derivative (slope=True)
-    changes sign, the ends having opposite signs: the first float of the last bracket's
-    upper end, where the function has the sign it has at hi."""
-    if slope:
-        f_lo = _slope(c4, c3, c2, c1, lo)
-    else:
-        f_lo = _poly(c4, c3, c2, c1, c0, lo)
+    changes sign, the ends having opposite signs: the upper end of the last bracket, where
+    the function has the sign it has at hi.
+
+    The bracket shrinks by false position with the Illinois rule (the end that stays twice
+    running has its value halved, so that both ends move: superlinear), then by bisection,
+    until it holds no float between its ends.
+    """
+    f_lo = _value(c4, c3, c2, c1, c0, lo, slope)
+    f_hi = _value(c4, c3, c2, c1, c0, hi, slope)
     above = f_lo > 0.0
-    for _ in range(MAX_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        if mid <= lo or mid >= hi:
-            break
-        if slope:
-            f_mid = _slope(c4, c3, c2, c1, mid)
+    kept = 0  # +1: lo stayed last step, -1: hi stayed
+    for step in range(MAX_STEPS):
+        x = 0.5 * (lo + hi)
+        if step < FALSE_POSITION_STEPS and f_hi != f_lo:
+            secant = lo - f_lo * (hi - lo) / (f_hi - f_lo)
+            if lo < secant < hi:
+                x = secant
+        if x <= lo or x >= hi:
+            x = 0.5 * (lo + hi)
+            if x <= lo or x >= hi:
+                break
+        f_x = _value(c4, c3, c2, c1, c0, x, slope)
+        if (f_x > 0.0) == above:
+            lo, f_lo = x, f_x
+            if kept == -1:
+                f_hi *= 0.5
+            kept = -1
         else:
-            f_mid = _poly(c4, c3, c2, c1, c0, mid)
-        if (f_mid > 0.0) == above:
-            lo = mid
-        else:
-            hi = mid
+            hi, f_hi = x, f_x
+            if kept == 1:
+                f_lo *= 0.5
+            kept = 1
     return hi
 
 
@@ -102,7 +121,7 @@ def _critical_points(c4, c3, c2, c1, t_max):
             continue
         s_hi = _slope(c4, c3, c2, c1, hi)
         if (s_lo > 0.0) != (s_hi > 0.0):
-            root = _bisect_quartic(c4, c3, c2, c1, 0.0, lo, hi, True)
+            root = _bracket_root(c4, c3, c2, c1, 0.0, lo, hi, True)
             if math.isnan(k1):
                 k1 = root
             elif math.isnan(k2):
@@ -143,7 +162,7 @@ def first_touch(c4, c3, c2, c1, c0, t_max):
             continue
         f_hi = _poly(c4, c3, c2, c1, c0, hi)
         if f_lo > 0.0 and f_hi <= 0.0:
-            return _bisect_quartic(c4, c3, c2, c1, c0, lo, hi, False)
+            return _bracket_root(c4, c3, c2, c1, c0, lo, hi, False)
         lo = hi
         f_lo = f_hi
     return math.inf
@@ -164,6 +183,10 @@ def contact_time(rx, ry, wx, wy, a, s, t_max):
     does not. Equal accelerations (a = 0) take the closed form of the quadratic."""
     c4, c3, c2, c1, c0 = gap_polynomial(rx, ry, wx, wy, a, s)
     if a != 0.0:
+        # the gap closes by at most |w| t + |a| t^2 / 2: most pairs are out of reach
+        closing = (math.sqrt(wx * wx + wy * wy) + 0.5 * abs(a) * t_max) * t_max
+        if c0 > 0.0 and math.sqrt(rx * rx + ry * ry) - s > closing:
+            return math.inf
         return first_touch(c4, c3, c2, c1, c0, t_max)
     if c0 <= 0.0:  # touching: now if approaching; a straight line parting never comes back
         return 0.0 if _approaching(0.0, 0.0, c2, c1) else math.inf
