@@ -60,7 +60,7 @@ def safe_contact_time(rx, ry, wx, wy, by, d, t_limit, dt):
 
 
 @inlined
-def _body_motion(j, vel, n_free, prm, top):
+def body_motion(j, vel, n_free, prm, top):
     """Velocity (vx, vy) [m/s] and vertical acceleration [m/s^2] of disk j in free flight."""
     if j < n_free:
         return vel[j, 0], vel[j, 1], -prm.g_disks
@@ -90,8 +90,8 @@ def time_to_contact(st, prm, t_limit, periodic_images):
         i = pair_i[p]
         j = pair_j[p]
         xj, yj = partner_position(j, pos, n_free, prm.n_wall, d, period, prm.x_floor, top.x, top.y)
-        vxi, vyi, ayi = _body_motion(i, vel, n_free, prm, top)
-        vxj, vyj, ayj = _body_motion(j, vel, n_free, prm, top)
+        vxi, vyi, ayi = body_motion(i, vel, n_free, prm, top)
+        vxj, vyj, ayj = body_motion(j, vel, n_free, prm, top)
         wx = vxj - vxi
         wy = vyj - vyi
         by = ayj - ayi

@@ -1,0 +1,39 @@
+"""Contact prediction on the scene: a listed pair's geometry and flights, fed to predict.
+
+A free disk flies under `g_disks`, a floor disk stands still, a top-row disk moves with the
+block (the drive's speed u in x, free fall under g in y). In x the pair meets as the
+minimum image or one of its two neighbours: within a horizon of
+solver.freeflight.image_safe_limit no pair reaches an image farther off, so those three are
+tried.
+"""
+
+import math
+
+from ..freeflight import body_motion
+from ..geometry import min_image, partner_position
+from ..grains import contact_distance
+from ..jit import inlined
+from .predict import contact_time
+
+
+@inlined
+def pair_contact_time(st, prm, p, t_max):
+    """First time in [0, t_max] [s] at which listed pair p of state `st` touches, if every
+    body flies freely until then; inf if it does not."""
+    pos, vel = st.pos, st.vel
+    top = st.top[0]
+    n_free = pos.shape[0]
+    i = st.pair_i[p]
+    j = st.pair_j[p]
+    xj, yj = partner_position(j, pos, n_free, prm.n_wall, prm.d, prm.period, prm.x_floor, top.x,
+                              top.y)  # fmt: skip
+    vxi, vyi, ayi = body_motion(i, vel, n_free, prm, top)
+    vxj, vyj, ayj = body_motion(j, vel, n_free, prm, top)
+    rx = min_image(xj - pos[i, 0], prm.period)
+    ry = yj - pos[i, 1]
+    s = contact_distance(st.radius, i, j, n_free, prm.d)
+    first = math.inf
+    for image in range(-1, 2):
+        t = contact_time(rx + image * prm.period, ry, vxj - vxi, vyj - vyi, ayj - ayi, s, t_max)
+        first = min(first, t)
+    return first
