@@ -49,6 +49,19 @@ def list_is_stale(st, prm):
     return top_far(st.top[0], prm) or disks_far(0, st.pos.shape[0], st.pos, st.ref_pos, prm)
 
 
+@inlined
+def _take_within(buf, n, j, dx, dy, reach2):
+    """Add partner j to the n in `buf` if its difference (dx, dy) [m] is within reach
+    (dx^2 + dy^2 < reach2): the one test both searches apply. Returns the new count, -1 if
+    `buf` is full."""
+    if dx * dx + dy * dy < reach2:
+        if n >= buf.shape[0]:
+            return -1
+        buf[n] = j
+        n += 1
+    return n
+
+
 @kernel
 def _insertion_sort(buf, n):
     for a in range(1, n):
@@ -121,13 +134,10 @@ def _candidates(i, pos, top, prm, cell_of, cell_start, cell_disks, nx, ny, buf):
                 j = cell_disks[q]
                 if j <= i:
                     continue
-                dx = min_image(pos[j, 0] - xi, period)
-                dy = pos[j, 1] - yi
-                if dx * dx + dy * dy < reach2:
-                    if n >= buf.shape[0]:
-                        return -1
-                    buf[n] = j
-                    n += 1
+                n = _take_within(buf, n, j, min_image(pos[j, 0] - xi, period), pos[j, 1] - yi,
+                                 reach2)  # fmt: skip
+                if n < 0:
+                    return -1
     n = _wall_candidates(xi, yi, reach, pos, top[0], prm, buf, n)
     if n < 0:
         return -1
@@ -151,26 +161,18 @@ def _candidates_all(i, pos, top, prm, buf):
     yi = pos[i, 1]
     n = 0
     for j in range(i + 1, n_free):
-        dx = min_image(pos[j, 0] - xi, period)
-        dy = pos[j, 1] - yi
-        if dx * dx + dy * dy < reach2:
-            if n >= buf.shape[0]:
-                return -1
-            buf[n] = j
-            n += 1
+        n = _take_within(buf, n, j, min_image(pos[j, 0] - xi, period), pos[j, 1] - yi, reach2)
+        if n < 0:
+            return -1
     for row in range(2):
         y_row = 0.0 if row == 0 else top[0].y
         if abs(y_row - yi) >= reach:  # then dy^2 >= reach^2 too: the cells' test skips it alike
             continue
         for w in range(row * prm.n_wall, (row + 1) * prm.n_wall):
             xj, yj = wall_position(w, prm.n_wall, prm.d, period, prm.x_floor, top[0].x, top[0].y)
-            dx = min_image(xj - xi, period)
-            dy = yj - yi
-            if dx * dx + dy * dy < reach2:
-                if n >= buf.shape[0]:
-                    return -1
-                buf[n] = n_free + w
-                n += 1
+            n = _take_within(buf, n, n_free + w, min_image(xj - xi, period), yj - yi, reach2)
+            if n < 0:
+                return -1
     return n
 
 
