@@ -21,6 +21,8 @@ FAIL_LEFT_CELL = 3  # a disk crossed a wall row
 FAIL_FLEW_OFF = 4  # top block above the ceiling
 FAIL_JUMP_OVERLAP = 5  # a free-flight jump landed in overlap
 FAIL_LIST_OVERFLOW = 6  # neighbour list capacity exceeded
+FAIL_COLLISION_RATE = 7  # event-driven: collisions too frequent for hard disks
+FAIL_FORCED_ELASTIC = 8  # event-driven: the collapse guard made too many collisions elastic
 
 #: the short cause of each failure status, as runs and the API report it
 CAUSES = {
@@ -30,4 +32,10 @@ CAUSES = {
     FAIL_FLEW_OFF: "flew_off",
     FAIL_JUMP_OVERLAP: "jump_overlap",
     FAIL_LIST_OVERFLOW: "list_overflow",
+    FAIL_COLLISION_RATE: "collision_rate",
+    FAIL_FORCED_ELASTIC: "forced_elastic",
 }
+#: the failures of the event-driven method that mean the scene needs soft disks: its
+#: collapse guard, and the block thrown off the pile (a rigid pile bounces it up, where soft
+#: disks take its landing over many contacts)
+COLLAPSE = (FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC, FAIL_FLEW_OFF)

@@ -45,7 +45,7 @@ def _first_bad(st, prm, part_sums):
 
 
 @inlined
-def _check_bodies(st, prm, ws, info, t):
+def check_bodies(st, prm, ws, info, t):
     """Status after a move: every disk between the wall rows, the top block in range."""
     top = st.top[0]
     if not (math.isfinite(top.y) and math.isfinite(top.vy)):
@@ -62,15 +62,16 @@ def _check_bodies(st, prm, ws, info, t):
 
 
 @kernel
-def _sample_profile(pos, vel, profile, weight, bin_h):
-    """Add every disk's velocity moments, weighted by `weight` [s], to its y bin."""
+def sample_profile(pos, vel, profile, weight, bin_h, h, g_d):
+    """Add every disk's velocity moments, weighted by `weight` [s], to its y bin, where it
+    is after a flight of h [s] under gravity g_d [m/s^2] (h = 0: where it is)."""
     n_bins = profile.shape[0]
     for i in range(pos.shape[0]):
-        b = int(pos[i, 1] / bin_h)
+        vy = vel[i, 1] - g_d * h
+        b = int((pos[i, 1] + (vel[i, 1] - 0.5 * g_d * h) * h) / bin_h)
         if b < 0 or b >= n_bins:
             continue
         vx = vel[i, 0]
-        vy = vel[i, 1]
         q = profile[b]
         q.count += weight
         q.vx += vx * weight
@@ -89,11 +90,11 @@ def finish_event(st, prm, ws, info, t, h, t_end):
     clock.t = t_new
     if t_new - clock.profile_t >= prm.profile_dt:
         weight = t_new - clock.profile_t
-        _sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h)
+        sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h, 0.0, 0.0)
         sample_rheology(st.rheo, st, prm, weight)
         st.sums[0].profile_t += weight
         clock.profile_t = t_new
-    return _check_bodies(st, prm, ws, info, t_new)
+    return check_bodies(st, prm, ws, info, t_new)
 
 
 @inlined
@@ -139,6 +140,7 @@ def end_step(st, prm, ws, info, t, h, t_end, y_eval, work):
         sums.fy_multi += ev.fy * h
     if ev.multi_overlap > 0:
         sums.multi_overlap += h
+    sums.collisions += ev.onsets
     if ev.max_overlap > sums.max_overlap:
         sums.max_overlap = ev.max_overlap
     if ev.max_overlap > prm.overlap_max:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from . import codes
-from .config import RunConfig
+from .config import EVENT_WINDOW, TC_FRACTION, RunConfig
 
 
 class SolverFailure(RuntimeError):
@@ -76,6 +76,24 @@ def describe(code: int, info, config: RunConfig) -> SolverFailure:
         msg = (
             f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "
             f"approach, {at}"
+        )
+    elif code == codes.FAIL_COLLISION_RATE:
+        elastic, rate = config.collapse_limits
+        msg = (
+            f"inelastic collapse: {value:.3g} collisions per free disk per contact time t_c = "
+            f"{config.contact_time:.3g} s over the last {EVENT_WINDOW} collisions, above "
+            f"numerics.max_collision_rate = {rate:g}, {at}: contacts endure (load number "
+            f"{config.load_number:.3g}), which hard disks do not model; use "
+            "numerics.method = 'soft' or 'auto'"
+        )
+    elif code == codes.FAIL_FORCED_ELASTIC:
+        elastic, rate = config.collapse_limits
+        msg = (
+            f"inelastic collapse: the collapse guard made {value:.1%} of the last "
+            f"{EVENT_WINDOW} collisions elastic (repeats within {TC_FRACTION:g} t_c = "
+            f"{TC_FRACTION * config.contact_time:.3g} s, or slower than g t_c), above "
+            f"numerics.max_elastic_fraction = {elastic:g}, {at}: contacts endure (load number "
+            f"{config.load_number:.3g}); use numerics.method = 'soft' or 'auto'"
         )
     elif code == codes.FAIL_LIST_OVERFLOW:
         msg = f"neighbour list overflow: capacity {int(value)} pairs {at}"

@@ -136,7 +136,7 @@ def _evaluate_part(
     first = 0 if c == 0 else _first_entry(pair_i, n_pairs, own_lo)
     last = n_pairs if c == n_parts - 1 else _first_entry(pair_i, n_pairs, own_hi)
     fx_top = fy_top = lost_in = max_ov = 0.0
-    n_active = n_over = n_spill = multi = multi_ov = 0
+    n_active = n_over = n_spill = multi = multi_ov = onsets = 0
     max_pair = -1
     for p in range(first, last):
         touching, fx, fy, s, reach, active, lost, ft = _pair_contact(
@@ -154,6 +154,7 @@ def _evaluate_part(
         # scenes a mispredicted branch per entry costs more than the arithmetic
         overlapping = 1 if s < reach else 0
         counted = 1 if active else 0
+        onsets += 1 if overlapping and hist[p].s2 >= reach else 0  # apart at the last one
         n_over += overlapping
         n_active += counted
         frc[i, 0] -= fx
@@ -181,7 +182,8 @@ def _evaluate_part(
             multi_ov = 1
     spans[c].first = first
     spans[c].count = n_spill
-    _report(report, fx_top, fy_top, n_active, multi, n_over, lost_in, max_ov, max_pair, multi_ov)
+    _report(report, fx_top, fy_top, n_active, multi, n_over, lost_in, max_ov, max_pair, multi_ov,
+            onsets)  # fmt: skip
 
 
 @kernel
@@ -196,7 +198,8 @@ def _evaluate_part_call(
 
 
 @inlined
-def _report(out, fx, fy, active, multi, overlaps, dissipated, max_overlap, max_pair, multi_overlap):
+def _report(out, fx, fy, active, multi, overlaps, dissipated, max_overlap, max_pair, multi_overlap,
+            onsets):  # fmt: skip
     """Fill the records.EVAL record `out`."""
     out.fx = fx
     out.fy = fy
@@ -207,6 +210,7 @@ def _report(out, fx, fy, active, multi, overlaps, dissipated, max_overlap, max_p
     out.max_overlap = max_overlap
     out.max_pair = max_pair
     out.multi_overlap = multi_overlap
+    out.onsets = onsets
 
 
 @inlined
@@ -256,7 +260,7 @@ def _combine_parts(parts, out):
     fx_top, fy_top, dissipated = first.fx, first.fy, first.dissipated
     max_overlap, max_pair = first.max_overlap, first.max_pair
     n_active, n_overlap = first.active, first.overlaps
-    multi, multi_overlap = first.multi, first.multi_overlap
+    multi, multi_overlap, onsets = first.multi, first.multi_overlap, first.onsets
     for c in range(1, parts.shape[0]):
         part = parts[c]
         fx_top += part.fx
@@ -269,6 +273,7 @@ def _combine_parts(parts, out):
         n_overlap += part.overlaps
         multi = max(multi, part.multi)
         multi_overlap = max(multi_overlap, part.multi_overlap)
+        onsets += part.onsets
     _report(
         out,
         fx_top,
@@ -280,6 +285,7 @@ def _combine_parts(parts, out):
         max_overlap,
         max_pair,
         multi_overlap,
+        onsets,
     )
 
 

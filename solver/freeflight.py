@@ -112,14 +112,27 @@ def time_to_contact(st, prm, t_limit, periodic_images):
     return best, v_rel_max
 
 
-@kernel
-def image_safe_limit(vel, prm):
-    """Longest jump [s] in which no pair can reach a periodic image two periods away."""
+@inlined
+def fastest_x_speed(vel, prm):
+    """Largest |vx| of a body [m/s]: the free disks' and the block's."""
     vmax = abs(prm.u)
     for i in range(vel.shape[0]):
         v = abs(vel[i, 0])
         if v > vmax:
             vmax = v
+    return vmax
+
+
+@inlined
+def image_safe_time(vmax, prm):
+    """Longest flight [s] in which no pair of bodies no faster than vmax [m/s] in x can
+    reach a periodic image two periods away."""
     if vmax == 0.0:
         return math.inf
     return (1.5 * prm.period - prm.reach) / (2.0 * vmax)
+
+
+@kernel
+def image_safe_limit(vel, prm):
+    """Longest jump [s] in which no pair can reach a periodic image two periods away."""
+    return image_safe_time(fastest_x_speed(vel, prm), prm)

@@ -39,14 +39,22 @@ def _ratio(num: float, den: float) -> float:
 
 
 def interval_measurements(
-    sums: np.ndarray, prm: Params, d_kinetic: float, d_elastic: float
+    sums: np.ndarray, prm: Params, n_free: int, d_kinetic: float, d_elastic: float
 ) -> dict:
     """The named measurements of one interval from its (1,) records.SUMS and energy changes
-    [SI]."""
+    [SI].
+
+    Where the event-driven method covered any of the interval, the measurements of
+    enduring contacts (contact-time fractions, the multi-contact stress ratio) are not
+    defined: NaN, never zero. The forced-elastic share is the event-driven method's alone.
+    """
     s = sums[0]
     t = float(s["time"])
+    hard = float(s["event_time"]) > 0.0
+    undefined = math.nan if hard else 1.0
     stress = _ratio(-s["fx"], s["fy"])
-    multi = _ratio(-s["fx_multi"], s["fy_multi"])
+    multi = _ratio(-s["fx_multi"], s["fy_multi"]) * undefined
+    collisions = float(s["collisions"])
     work = float(s["work_in"])
     lost = float(s["dissipated"])
     scale = max(abs(work), abs(lost))
@@ -55,11 +63,19 @@ def interval_measurements(
         "stress_ratio": stress,
         "multi_stress_ratio": multi,
         "shear_fraction": _ratio(multi, stress) if math.isfinite(multi) else math.nan,
-        "contact_time_fraction": float(s["contact"]) / t,
-        "multi_contact_time_fraction": float(s["multi"]) / t,
+        "contact_time_fraction": float(s["contact"]) / t * undefined,
+        "multi_contact_time_fraction": float(s["multi"]) / t * undefined,
         # the counting that reproduces the thesis's MULFRAC: overlaps count, force or not
-        "multi_overlap_time_fraction": float(s["multi_overlap"]) / t,
+        "multi_overlap_time_fraction": float(s["multi_overlap"]) / t * undefined,
         "flow_depth_d": float(s["y_top"]) / t / prm.d,
+        "collision_frequency": collisions / (n_free * t),
+        "elastic_collision_fraction": (
+            _ratio(float(s["forced_elastic"]), collisions) if hard else math.nan
+        ),
+        # the block's mean weight borne by the disks against its weight: zero but for the
+        # change of its momentum over the interval
+        "load_residual": float(s["fy"]) / t / (prm.m_top * prm.g) - 1.0,
+        "event_driven_fraction": float(s["event_time"]) / t,
         "energy_input": work,
         "energy_dissipated": lost,
         "kinetic_energy_change": d_kinetic,

@@ -11,8 +11,14 @@ TABLE_COLUMNS = (
     "multi_overlap_time_fraction",
     "flow_depth_d",
 )
-#: the scalar measurements of one interval: the table's, then the energy balance and counts
+#: the scalar measurements of one interval: the table's, the collisions (per free disk per
+#: second, and the collapse guard's share), the load's self-check, the share of the interval
+#: the event-driven method computed, then the energy balance and counts
 MEASUREMENTS = TABLE_COLUMNS + (
+    "collision_frequency",
+    "elastic_collision_fraction",
+    "load_residual",
+    "event_driven_fraction",
     "energy_input",
     "energy_dissipated",
     "kinetic_energy_change",

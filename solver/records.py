@@ -74,6 +74,20 @@ SUMS = np.dtype(
         ("jumps", f8),  # free-flight jumps taken
         ("profile_t", f8),  # total weight of the profile samples [s]
         ("multi_overlap", f8),  # time with some disk overlapping two or more others [s]
+        ("collisions", f8),  # collisions (event-driven), contact onsets (soft) [-]
+        ("forced_elastic", f8),  # collisions the collapse guard made elastic [-]
+        ("event_time", f8),  # time covered by the event-driven method [s]
+    ]
+)
+
+#: the event-driven method's collapse guard: its window of collisions, and totals since t = 0
+GUARD = np.dtype(
+    [
+        ("window_t", f8),  # start of the current window [s]
+        ("window_n", i8),  # collisions in it
+        ("window_elastic", i8),  # forced-elastic collisions in it
+        ("collisions", i8),  # collisions since t = 0
+        ("forced_elastic", i8),  # forced-elastic collisions since t = 0
     ]
 )
 
@@ -122,6 +136,7 @@ EVAL = np.dtype(
         ("max_overlap", f8),  # largest overlap [m]
         ("max_pair", i8),  # list index of the pair with the largest overlap (-1: none)
         ("multi_overlap", i8),  # 1 if some disk overlaps two or more others (force or not)
+        ("onsets", i8),  # pairs that came into overlap since the last evaluation
     ]
 )
 

@@ -14,15 +14,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import records
-from .codes import FAIL_LIST_OVERFLOW, OK
+from .codes import COLLAPSE, FAIL_LIST_OVERFLOW, OK
 from .config import RunConfig
-from .failures import describe, energy_failure
+from .eventdriven.method import EventDriven
+from .failures import SolverFailure, describe, energy_failure
 from .kernel import advance, prime
 from .measure import elastic_energy, interval_measurements, interval_profiles, kinetic_energy
 from .params import Params, make_params
 from .rheology import central_layer
 from .schedule import Boundary, schedule
-from .state import SolverState, initial_state
+from .state import SolverState, initial_state, soft_state
 from .steps import finish_pending_verlet
 from .workspace import make_workspace
 
@@ -54,6 +55,9 @@ class RunRecord:
     intervals: list = field(default_factory=list)  #: completed {'measurements', 'profiles'}
     interval_start: float = 0.0  #: start of the open interval [s]
     start_energy: tuple = (0.0, 0.0)  #: (kinetic, elastic) at its start [J]
+    #: with numerics.method = "auto": when and why the event-driven method handed over to
+    #: the soft one ({'time' [s], 'cause', 'reason'}), None while it has not
+    handover: dict | None = None
 
 
 BoundaryFn = Callable[["Simulation", Boundary], None]
@@ -80,7 +84,10 @@ class Simulation:
         fresh = state is None
         self.state: SolverState = initial_state(config) if state is None else state
         self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
-        if fresh:
+        self.events: EventDriven | None = None
+        if self.state.guard is not None:
+            self.events = EventDriven(config, self.state, self.params)
+        elif fresh:
             self.prime()
         self.record = record if record is not None else RunRecord(start_energy=self.energies())
 
@@ -94,7 +101,8 @@ class Simulation:
             getattr(self.workspace, name)[:] = getattr(old, name)
 
     def prime(self) -> None:
-        """Build the pair list and the start-of-run forces of a state at t = 0."""
+        """Build the pair list and the forces of a state the soft method starts from (at
+        t = 0, or at a hand-over)."""
         while True:
             code = prime(self.state, self.params, self.workspace)
             if code != FAIL_LIST_OVERFLOW:
@@ -118,6 +126,15 @@ class Simulation:
     def advance_to(self, t_end: float, progress: ProgressFn | None = None) -> None:
         """Run the compiled loop until the clock reads t_end [s]; raise on failure."""
         info = records.record(records.INFO)
+        while self.time < t_end and self.events is not None:
+            code = self.events.advance(self.state, self.params, self.workspace, info, t_end,
+                                       EVENTS_PER_CALL)  # fmt: skip
+            if code in COLLAPSE and self.config.numerics.method == "auto":
+                self._hand_over(describe(code, info[0], self.config))
+            elif code != OK:
+                raise describe(code, info[0], self.config)
+            elif progress is not None and self.state.guard is not None:
+                progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
             code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
             while code == FAIL_LIST_OVERFLOW:
@@ -134,6 +151,13 @@ class Simulation:
                 counters = self.state.counters[0]
                 progress(self.time, int(counters["steps"]), int(counters["jumps"]))
 
+    def _hand_over(self, failure: SolverFailure) -> None:
+        """Continue with the soft method from the state the event-driven one stopped in."""
+        self.record.handover = {"time": self.time, "cause": failure.cause, "reason": str(failure)}
+        self.state = soft_state(self.state)
+        self.events = None
+        self.prime()
+
     def close_interval(self) -> dict:
         """Turn the open interval's sums into its results and open the next interval."""
         ke, el = self.energies()
@@ -142,7 +166,11 @@ class Simulation:
         row = {"t_start": rec.interval_start, "t_end": self.time}
         row.update(
             interval_measurements(
-                s.sums, self.params, ke - rec.start_energy[0], el - rec.start_energy[1]
+                s.sums,
+                self.params,
+                self.config.n_free,
+                ke - rec.start_energy[0],
+                el - rec.start_energy[1],
             )
         )
         profiles = interval_profiles(s.profile, self.params, float(s.sums[0]["profile_t"]))

@@ -27,6 +27,10 @@ TANGENTIAL_RATIO = 2.0 / 7.0
 PARTITION_FROM = 10_000
 #: default numerics.tolerance of dt = "auto" [-]
 DEFAULT_TOLERANCE = 1e-4
+#: the event-driven method's collapse guard (docs/model.md, "Event-driven method"): largest
+#: share of forced-elastic collisions, and collisions per free disk per contact time t_c
+DEFAULT_MAX_ELASTIC_FRACTION = 0.35
+DEFAULT_MAX_COLLISION_RATE = 0.5
 
 
 class Section(BaseModel):
@@ -164,6 +168,29 @@ _STEP = TypeAdapter(Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)]
 class NumericsConfig(Section):
     """Integration and search."""
 
+    method: Literal["soft", "event_driven", "auto"] = Field(
+        "soft",
+        description="soft: soft disks stepped in time (the thesis's model); event_driven: "
+        "hard disks with instantaneous collisions, exact flights between them; auto: "
+        "event_driven where the scene's collisions are binary, handing over to soft where "
+        "they are not",
+    )
+    max_elastic_fraction: float | None = Field(
+        None,
+        gt=0.0,
+        le=1.0,
+        description="event-driven: largest share of collisions the collapse guard may make "
+        f"elastic before the run stops (or, with auto, hands over), default "
+        f"{DEFAULT_MAX_ELASTIC_FRACTION:g} [-]",
+    )
+    max_collision_rate: float | None = Field(
+        None,
+        gt=0.0,
+        le=1e3,
+        description="event-driven: largest number of collisions per free disk per contact "
+        f"time t_c, default {DEFAULT_MAX_COLLISION_RATE:g} [-]",
+    )
+
     dt: Annotated[float, Field(gt=0.0, le=1.0)] | Literal["auto"] = Field(
         1e-7,
         description="fixed time step while contacts are active (STEP), or 'auto': the "
@@ -236,6 +263,12 @@ class NumericsConfig(Section):
     def _tolerance_with_auto(self) -> NumericsConfig:
         if self.tolerance is not None and self.dt != "auto":
             raise ValueError("numerics.tolerance needs numerics.dt = 'auto'")
+        for name in ("max_elastic_fraction", "max_collision_rate"):
+            if getattr(self, name) is not None and self.method == "soft":
+                raise ValueError(
+                    f"numerics.{name} sets the event-driven method's collapse guard: it needs "
+                    "numerics.method = 'event_driven' or 'auto'"
+                )
         return self
 
 

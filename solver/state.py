@@ -41,6 +41,9 @@ class SolverState(NamedTuple):
     alpha: np.ndarray | None = None  #: (N,) angular accelerations [rad/s^2] (friction)
     pair_tan: np.ndarray | None = None  #: (P,) tangential stretch of each listed pair [m]
     rheo: np.ndarray | None = None  #: (B,) records.RHEO of the interval (run.rheology)
+    # the event-driven method's own (solver.eventdriven)
+    last_collision: np.ndarray | None = None  #: (N,) time of each disk's last collision [s]
+    guard: np.ndarray | None = None  #: (1,) records.GUARD, the collapse guard's window
 
     def copy(self) -> SolverState:
         """A deep copy (the kernels change arrays in place)."""
@@ -108,12 +111,18 @@ def new_state(
     )
 
 
+def hard_spacing(config: RunConfig) -> float:
+    """Lattice spacing of the event-driven method's start, (1 + 2 jitter) [d]."""
+    return 1.0 + 2.0 * config.scene.jitter
+
+
 def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     """The thesis's start: centres (j d, i d), vx = u i / (rows + 1), vy = (-1)^n 0.001 vx.
 
     With scene.jitter > 0 every centre moves by a uniform random amount in +-jitter d,
     drawn from numpy's PCG64 seeded with run.seed. With dispersity the lattice spacing is
-    the largest diameter, (1 + w) d, so that no two disks start in contact.
+    the largest diameter, (1 + w) d, so that no two disks start in contact; for the
+    event-driven method it is (1 + 2 jitter) d, so that no two hard disks start in overlap.
     """
     sc = config.scene
     d = config.particles.diameter
@@ -121,6 +130,8 @@ def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     rows, cols = np.meshgrid(np.arange(1, sc.rows + 1), np.arange(1, sc.cols + 1), indexing="ij")
     n = np.arange(1, config.n_free + 1)
     spacing = d if sc.polydispersity == 0.0 else config.spacing_d * d
+    if config.starts_event_driven:  # hard disks may not start in overlap
+        spacing = hard_spacing(config) * d
     pos = np.column_stack([cols.ravel() * spacing, rows.ravel() * spacing]).astype(float)
     vx = u * rows.ravel() / (sc.rows + 1)
     vel = np.column_stack([vx, np.where(n % 2 == 0, 1.0, -1.0) * 0.001 * vx])
@@ -156,7 +167,9 @@ def initial_state(config: RunConfig) -> SolverState:
         n_pairs = 0
     top = rec.record(rec.TOP)
     d = config.particles.diameter
-    if config.scene.polydispersity == 0.0:
+    if config.starts_event_driven:  # clear of the top row, which lies within jitter d
+        top["y"] = (config.scene.rows + 1) * hard_spacing(config) * d
+    elif config.scene.polydispersity == 0.0:
         top["y"] = (config.scene.rows + 1 - 0.05) * d
     else:  # the top row just touching the largest disk the last row could hold
         spacing = config.spacing_d * d
@@ -170,13 +183,39 @@ def initial_state(config: RunConfig) -> SolverState:
         state = state._replace(rheo=np.zeros(config.profile_bins, dtype=rec.RHEO))
     if config.particles.friction > 0.0:
         state = state._replace(omega=np.zeros(n), alpha=np.zeros(n), pair_tan=np.zeros(len(pair_i)))
+    if config.starts_event_driven:
+        state = event_driven_state(state)
     return state
 
 
+def event_driven_state(state: SolverState) -> SolverState:
+    """`state` with the event-driven method's records: no disk has collided yet."""
+    return state._replace(
+        last_collision=np.full(len(state.pos), -np.inf), guard=rec.record(rec.GUARD)
+    )
+
+
+def soft_state(state: SolverState) -> SolverState:
+    """`state` without the event-driven method's records (a hand-over to the soft method)."""
+    return state._replace(last_collision=None, guard=None)
+
+
+def _upgraded(old: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """Records of an older layout of `dtype` in the current one: the fields it had are
+    kept, the ones added since are zero."""
+    if old.dtype == dtype:
+        return old
+    new = np.zeros(old.shape, dtype=dtype)
+    for name in old.dtype.names or ():
+        new[name] = old[name]
+    return new
+
+
 def _from_columns(columns: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Records of `dtype` from a plain array whose last axis holds the fields in order."""
+    """Records of `dtype` from a plain array whose last axis holds the fields in order (the
+    fields added since it was written are zero)."""
     out = np.zeros(columns.shape[:-1], dtype=dtype)
-    for k, name in enumerate(dtype.names or ()):
+    for k, name in enumerate((dtype.names or ())[: columns.shape[-1]]):
         out[name] = columns[..., k]
     return out
 
@@ -189,6 +228,7 @@ def state_from_arrays(arrays: dict[str, np.ndarray]) -> SolverState:
     """
     if arrays["top"].dtype.names is not None:
         present = {name: arrays[name] for name in SolverState._fields if name in arrays}
+        present["sums"] = _upgraded(present["sums"], rec.SUMS)
         return SolverState(**present)
     old = dict(arrays)
     counters = np.append(old.pop("counters"), old.pop("n_pairs"))

@@ -35,15 +35,29 @@ def summarize(
     used = intervals[warmup:]
     mean, err = {}, {}
     for name in names_in(intervals[0]) if intervals else MEASUREMENTS:
-        mean[name], err[name] = mean_and_error([row[name] for row in used])
+        # rows of older versions lack the measurements added since: undefined there
+        mean[name], err[name] = mean_and_error([row.get(name, math.nan) for row in used])
     return {
         "config": config,
         "status": status,
+        "method": method_used(intervals),
         "intervals": intervals,
         "warmup_intervals": warmup,
         "mean": mean,
         "uncertainty": err,
     }
+
+
+def method_used(intervals: list[dict]) -> str:
+    """The method that computed the rows: 'soft', 'event_driven', or 'event_driven, then
+    soft' where numerics.method = 'auto' handed over (rows without the measurement are the
+    soft method's)."""
+    shares = [row.get("event_driven_fraction", 0.0) for row in intervals]
+    if shares and all(share == 1.0 for share in shares):
+        return "event_driven"
+    if any(share > 0.0 for share in shares):
+        return "event_driven, then soft"
+    return "soft"
 
 
 def _clean(x):
@@ -70,7 +84,7 @@ def to_csv(summary: dict) -> str:
     out = csv.writer(buf)
     out.writerow(cols)
     for k, row in enumerate(summary["intervals"]):
-        out.writerow([k, row["t_start"], row["t_end"], *(row[c] for c in names)])
+        out.writerow([k, row["t_start"], row["t_end"], *(row.get(c, "") for c in names)])
     for label in ("mean", "uncertainty"):
         out.writerow([label, "", "", *(summary[label][c] for c in names)])
     return buf.getvalue()
@@ -91,7 +105,7 @@ def to_table(summary: dict) -> str:
     body = [
         [
             name,
-            *(_fmt(r[name]) for r in rows),
+            *(_fmt(r.get(name)) for r in rows),
             _fmt(summary["mean"][name]),
             _fmt(summary["uncertainty"][name]),
         ]
@@ -106,7 +120,8 @@ def to_table(summary: dict) -> str:
         for line in [head, *body]
     ]
     lines.insert(1, "-" * len(lines[0]))
-    return f"status: {summary['status']}\n{_step_line(summary)}" + "\n".join(lines)
+    method = f"method: {summary['method']}\n" if "method" in summary else ""
+    return f"status: {summary['status']}\n{method}{_step_line(summary)}" + "\n".join(lines)
 
 
 def _step_line(summary: dict) -> str:

@@ -59,6 +59,7 @@ def _record_json(record: RunRecord) -> str:
             "rows": rows,
             "interval_start": record.interval_start,
             "start_energy": list(record.start_energy),
+            "handover": record.handover,
         },
         sort_keys=True,
     )
@@ -155,6 +156,7 @@ def _read(path: Path) -> Checkpoint:
         intervals=intervals,
         interval_start=rec["interval_start"],
         start_energy=tuple(rec["start_energy"]),
+        handover=rec.get("handover"),
     )
     return Checkpoint(path, int(attrs["seq"]), state_from_arrays(arrays), record, attrs)
 

@@ -1,7 +1,8 @@
 """The results file of a run (HDF5, readable with plain h5py; layout in docs/storage.md).
 
 / attrs: config (JSON), config_hash, version, time_step (JSON: dt [s], dt_over_tc, auto,
-         and with auto the tolerance and the restitution error at that step), status,
+         and with auto the tolerance and the restitution error at that step), handover
+         (JSON, where numerics.method = 'auto' handed over: time [s], cause, reason), status,
          wall_time [s], error, intervals_capacity, committed_intervals
 /intervals/<measurement>  (capacity,) one value per interval, plus t_start and t_end
 /profiles/y_d             (bins,) bin centres [d]
@@ -159,8 +160,11 @@ class ResultsFile:
         fsync_path(self.path)
         self.committed = k + 1
 
-    def finish(self, status: str, error: str, wall_time: float) -> None:
-        """Set the final status and error and trim the datasets to the committed rows."""
+    def finish(
+        self, status: str, error: str, wall_time: float, handover: dict | None = None
+    ) -> None:
+        """Set the final status and error (and a hand-over of the method) and trim the
+        datasets to the committed rows."""
         with atomic_path(self.path) as tmp:
             with h5py.File(self.path, "r", locking=False) as src, h5py.File(tmp, "w") as dst:
                 for key, value in src.attrs.items():
@@ -170,6 +174,8 @@ class ResultsFile:
                     g = dst.create_group(group)
                     for name, ds in src[group].items():
                         g.create_dataset(name, data=ds[()] if name == "y_d" else ds[:n])
+                if handover:
+                    dst.attrs["handover"] = json.dumps(handover)
                 dst.attrs["status"] = status
                 dst.attrs["error"] = error
                 dst.attrs["wall_time"] = float(wall_time)
@@ -186,7 +192,7 @@ def read_results(run_dir: Path) -> dict:
     with h5py.File(path, "r", locking=False) as f:
         meta = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
         n = int(meta.get("committed_intervals", len(f["intervals"]["t_start"])))
-        for key in ("config", "time_step"):
+        for key in ("config", "time_step", "handover"):
             if key in meta:
                 meta[key] = json.loads(meta[key])
         held = set(f["intervals"])

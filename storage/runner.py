@@ -63,7 +63,9 @@ class _DirectoryRun:
         return self.wall_before + time.perf_counter() - self.started
 
     def meta(self, status: str, error: str = "") -> dict:
+        handover = self.sim.record.handover
         return {
+            **({"handover": handover} if handover else {}),
             "config": self.config_json,
             "config_hash": self.config.content_hash(),
             "version": package_version(),
@@ -95,7 +97,9 @@ class _DirectoryRun:
 
     def finish_results(self, status: str, error: str = "") -> None:
         self.writer.submit(
-            lambda wall: self._results().finish(status, error, wall), self.wall_time()
+            lambda wall, handover: self._results().finish(status, error, wall, handover),
+            self.wall_time(),
+            self.sim.record.handover,
         )
 
     def _results(self) -> ResultsFile:

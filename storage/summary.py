@@ -19,6 +19,8 @@ def load_summary(run_dir: Path) -> dict:
     summary["wall_time"] = meta.get("wall_time")
     # results files written before the step was recorded ran at numerics.dt
     summary["time_step"] = meta.get("time_step") or {"dt": meta["config"]["numerics"]["dt"]}
+    if meta.get("handover"):
+        summary["handover"] = meta["handover"]
     if meta.get("error"):
         summary["error"] = meta["error"]
     return summary

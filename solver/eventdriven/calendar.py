@@ -81,3 +81,17 @@ def next_event(time, heap):
     """(body, time [s]) of the calendar's first event."""
     b = heap[0]
     return b, time[b]
+
+
+@inlined
+def earliest(time):
+    """(entry, time [s]) of the earliest entry of `time` by a scan, in the heap's order
+    ((time, entry): ties go to the lower entry), for calendars small enough that a scan
+    beats keeping a heap."""
+    first = 0
+    t_first = time[0]
+    for p in range(1, time.shape[0]):
+        if time[p] < t_first:
+            first = p
+            t_first = time[p]
+    return first, t_first

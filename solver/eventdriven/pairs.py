@@ -3,7 +3,9 @@
 A free disk flies under `g_disks`, a floor disk stands still, a top-row disk moves with the
 block (the drive's speed u in x, free fall under g in y). In x the pair meets as the
 minimum image or one of its two neighbours: within a horizon of
-solver.freeflight.image_safe_limit no pair reaches an image farther off, so those three are
+solver.freeflight.image_safe_limit no pair reaches an image farther off. The minimum image r_x
+lies within half a period and the contact distance is less than that, so the neighbour at
+r_x + L is met only with w_x < 0, the one at r_x - L only with w_x > 0: two images are
 tried.
 """
 
@@ -29,11 +31,21 @@ def pair_contact_time(st, prm, p, t_max):
                               top.y)  # fmt: skip
     vxi, vyi, ayi = body_motion(i, vel, n_free, prm, top)
     vxj, vyj, ayj = body_motion(j, vel, n_free, prm, top)
-    rx = min_image(xj - pos[i, 0], prm.period)
     ry = yj - pos[i, 1]
+    wy = vyj - vyi
+    a = ayj - ayi
     s = contact_distance(st.radius, i, j, n_free, prm.d)
-    first = math.inf
-    for image in range(-1, 2):
-        t = contact_time(rx + image * prm.period, ry, vxj - vxi, vyj - vyi, ayj - ayi, s, t_max)
+    # a contact needs |r_y| <= s: a pair whose heights cannot close to that in t_max is
+    # passed over before any image (most pairs of different layers)
+    if abs(ry) - s > (abs(wy) + 0.5 * abs(a) * t_max) * t_max:
+        return math.inf
+    rx = min_image(xj - pos[i, 0], prm.period)
+    wx = vxj - vxi
+    first = contact_time(rx, ry, wx, wy, a, s, t_max)
+    # the image a period ahead can only be met moving back towards it, and the other way
+    # round: of the two neighbours, only the one the pair heads for is tried
+    ahead = -prm.period if wx > 0.0 else prm.period
+    if wx != 0.0 and abs(wx) * t_max > abs(rx + ahead) - s:  # within reach in x
+        t = contact_time(rx + ahead, ry, wx, wy, a, s, t_max)
         first = min(first, t)
     return first

@@ -169,6 +169,22 @@ def first_touch(c4, c3, c2, c1, c0, t_max):
 
 
 @inlined
+def _out_of_reach(rx, ry, wx, wy, a, s, t_max):
+    """Whether a pair cannot touch within t_max [s] by a bound that misses no contact: its
+    path departs from the straight line r + w t by |a| t^2 / 2 at most, so a line that
+    stays farther than s + |a| t_max^2 / 2 keeps the pair apart (most pairs, at a few ns
+    against a few hundred for the quartic)."""
+    ww = wx * wx + wy * wy
+    t = 0.0
+    if ww > 0.0:
+        t = min(max(-(rx * wx + ry * wy) / ww, 0.0), t_max)
+    px = rx + wx * t
+    py = ry + wy * t
+    reach = s + 0.5 * abs(a) * t_max * t_max
+    return px * px + py * py > reach * reach
+
+
+@inlined
 def gap_polynomial(rx, ry, wx, wy, a, s):
     """Coefficients (c4, c3, c2, c1, c0) of f(t) = |r + w t + (0, a) t^2/2|^2 - s^2 for a
     pair at separation r [m], relative velocity w [m/s], relative vertical acceleration
@@ -183,9 +199,7 @@ def contact_time(rx, ry, wx, wy, a, s, t_max):
     does not. Equal accelerations (a = 0) take the closed form of the quadratic."""
     c4, c3, c2, c1, c0 = gap_polynomial(rx, ry, wx, wy, a, s)
     if a != 0.0:
-        # the gap closes by at most |w| t + |a| t^2 / 2: most pairs are out of reach
-        closing = (math.sqrt(wx * wx + wy * wy) + 0.5 * abs(a) * t_max) * t_max
-        if c0 > 0.0 and math.sqrt(rx * rx + ry * ry) - s > closing:
+        if c0 > 0.0 and _out_of_reach(rx, ry, wx, wy, a, s, t_max):
             return math.inf
         return first_touch(c4, c3, c2, c1, c0, t_max)
     if c0 <= 0.0:  # touching: now if approaching; a straight line parting never comes back

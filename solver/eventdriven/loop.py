@@ -1,0 +1,224 @@
+"""The event loop: every body flies exactly to the next event, which is a collision, the
+prediction horizon or the boundary; the profiles are sampled on the way.
+
+Each listed pair has one entry in the calendar, its predicted contact time (absolute [s]):
+a heap (O(log P) a change) or, for a few pairs, a plain array scanned for its earliest
+entry, which orders events the same way.
+A collision changes the velocities of its participants only, so only their pairs are
+predicted again: a disk's own pairs, and for the block every pair of a top-row disk. The
+predictions reach as far as the horizon, beyond which a pair could meet through a periodic
+image they do not try (solver.freeflight.image_safe_time); there every pair is predicted
+anew. The calendar is rebuilt from the state at the start of every call, so that a run
+resumed from a checkpoint predicts exactly what the uninterrupted run did.
+
+The collapse guard counts collisions in windows of `ep.window`: a window whose collisions
+come faster than `ep.max_rate` per free disk per contact time, or of which more than
+`ep.max_elastic` were forced elastic, stops the run with its status code.
+"""
+
+import math
+
+from ..codes import FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC, OK
+from ..events import check_bodies, fail, sample_profile
+from ..freeflight import fastest_x_speed, image_safe_time
+from ..geometry import min_image, partner_position
+from ..integrate import fly
+from ..jit import inlined, kernel
+from .calendar import build_calendar, earliest, next_event, reschedule
+from .collide import BLOCK, FLOOR, FREE, collide_pair, restitution
+from .pairs import pair_contact_time
+
+
+@inlined
+def _predict_all(st, prm, cal, t, horizon):
+    """Predict every listed pair from time t [s] up to `horizon` [s]; order the calendar."""
+    for p in range(st.counters[0].n_pairs):
+        cal.time[p] = t + pair_contact_time(st, prm, p, horizon - t)
+    if not cal.scan:
+        build_calendar(cal.time, cal.heap, cal.slot)
+
+
+@inlined
+def _schedule(cal, p, t):
+    """Pair p's next contact is at t [s]."""
+    if cal.scan:
+        cal.time[p] = t
+    else:
+        reschedule(cal.time, cal.heap, cal.slot, p, t)
+
+
+@inlined
+def _next(cal):
+    """(pair, time [s]) of the calendar's first event."""
+    if cal.scan:
+        return earliest(cal.time)
+    return next_event(cal.time, cal.heap)
+
+
+@inlined
+def _predict_pair(st, prm, cal, p, t, horizon):
+    _schedule(cal, p, t + pair_contact_time(st, prm, p, horizon - t))
+
+
+@inlined
+def _predict_body(st, prm, cal, b, t, horizon):
+    """Predict again every pair of body b (a free disk, or n_free for the block)."""
+    for k in range(cal.body_count[b]):
+        _predict_pair(st, prm, cal, cal.body_pairs[b, k], t, horizon)
+
+
+@inlined
+def _flight(st, prm, ws, h):
+    """Every body along its flight for h [s], and the flight's share of the sums."""
+    y_integral, g_work, _ = fly(st, prm, h, ws.part_sums)
+    sums = st.sums[0]
+    sums.time += h
+    sums.event_time += h
+    sums.y_top += y_integral
+    sums.work_in += g_work
+
+
+@inlined
+def _sample_until(st, prm, t, t_next):
+    """The profile samples due from t to t_next [s], of the bodies in flight (the samples
+    leave the state as it is, so that they cost no events)."""
+    clock = st.clock[0]
+    t_sample = clock.profile_t + prm.profile_dt
+    while t_sample <= t_next:
+        weight = t_sample - clock.profile_t
+        sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h, t_sample - t, prm.g_disks)
+        st.sums[0].profile_t += weight
+        clock.profile_t = t_sample
+        t_sample = t_sample + prm.profile_dt
+
+
+@inlined
+def _collide(st, prm, ep, p, t):
+    """Collide listed pair p at time t [s] if it approaches; returns (kind of partner,
+    collided, forced elastic). A block collision adds its impulse [N s] to the block's sums,
+    and its work on the free disks: the drive's, -u J_x, less what the block's fall gave
+    up."""
+    pos, vel, last = st.pos, st.vel, st.last_collision
+    top = st.top[0]
+    n = pos.shape[0]
+    i = st.pair_i[p]
+    j = st.pair_j[p]
+    xj, yj = partner_position(j, pos, n, prm.n_wall, prm.d, prm.period, prm.x_floor, top.x, top.y)
+    rx = min_image(xj - pos[i, 0], prm.period)
+    ry = yj - pos[i, 1]
+    last_j = -math.inf
+    if j < n:
+        kind = FREE
+        vxj, vyj = vel[j, 0], vel[j, 1]
+        last_j = last[j]
+    elif j < n + prm.n_wall:
+        kind = FLOOR
+        vxj, vyj = 0.0, 0.0
+    else:
+        kind = BLOCK
+        vxj, vyj = prm.u, top.vy
+    vxi, vyi = vel[i, 0], vel[i, 1]
+    s = math.sqrt(rx * rx + ry * ry)
+    v_n = ((vxj - vxi) * rx + (vyj - vyi) * ry) / s
+    if v_n >= 0.0:
+        return kind, False, False
+    e, forced = restitution(ep.e, t, last[i], last_j, ep.t_repeat, v_n, ep.v_elastic)
+    vxi, vyi, vxj2, vyj2, impulse, impulse_x, lost = collide_pair(
+        rx, ry, vxi, vyi, vxj, vyj, e, prm.mass, kind, prm.m_top
+    )
+    vel[i, 0] = vxi
+    vel[i, 1] = vyi
+    last[i] = t
+    sums = st.sums[0]
+    if kind == FREE:
+        vel[j, 0] = vxj2
+        vel[j, 1] = vyj2
+        last[j] = t
+    elif kind == BLOCK:
+        sums.fx += impulse_x
+        sums.fy += impulse * ry / s
+        sums.work_in += -prm.u * impulse_x - 0.5 * prm.m_top * (vyj2 * vyj2 - vyj * vyj)
+        top.vy = vyj2
+    sums.dissipated += lost
+    sums.collisions += 1.0
+    if forced:
+        sums.forced_elastic += 1.0
+    return kind, True, forced
+
+
+@inlined
+def _guard(guard, ep, n_free, forced, t, info):
+    """Count an event in the collapse guard's window; at the window's end, its status."""
+    guard.window_n += 1
+    if forced:
+        guard.window_elastic += 1
+    if guard.window_n < ep.window:
+        return OK
+    span = t - guard.window_t
+    rate = guard.window_n * ep.t_c / (n_free * span) if span > 0.0 else math.inf
+    share = guard.window_elastic / guard.window_n
+    guard.window_t = t
+    guard.window_n = 0
+    guard.window_elastic = 0
+    if rate > ep.max_rate:
+        return fail(info, FAIL_COLLISION_RATE, rate, -1, t)
+    if share > ep.max_elastic:
+        return fail(info, FAIL_FORCED_ELASTIC, share, -1, t)
+    return OK
+
+
+@kernel
+def advance_events(st, prm, ep, cal, ws, info, t_end, max_events):
+    """Run state `st` from its clock to t_end [s], or for max_events collisions; returns a
+    status code (codes.OK, or a failure noted in `info[0]`)."""
+    clock = st.clock[0]
+    guard = st.guard[0]
+    record = info[0]
+    n = st.pos.shape[0]
+    t = clock.t
+    vmax = fastest_x_speed(st.vel, prm)
+    horizon = t + image_safe_time(vmax, prm)
+    _predict_all(st, prm, cal, t, horizon)
+    events = 0
+    while t < t_end and events < max_events:
+        p, t_pair = _next(cal)
+        t_next = min(t_pair, horizon, t_end)
+        _sample_until(st, prm, t, t_next)
+        if t_next > t:
+            _flight(st, prm, ws, t_next - t)
+            t = t_next
+            clock.t = t
+            status = check_bodies(st, prm, ws, record, t)
+            if status != OK:
+                return status
+        if t_pair <= t:
+            events += 1
+            kind, hit, forced = _collide(st, prm, ep, p, t)
+            if hit:
+                guard.collisions += 1
+                if forced:
+                    guard.forced_elastic += 1
+                i = st.pair_i[p]
+                j = st.pair_j[p]
+                v = abs(st.vel[i, 0])
+                if kind == FREE:
+                    v = max(v, abs(st.vel[j, 0]))
+                if v > vmax:  # a faster body reaches the images sooner
+                    vmax = v
+                    horizon = min(horizon, t + image_safe_time(vmax, prm))
+                _predict_body(st, prm, cal, i, t, horizon)
+                if kind == FREE:
+                    _predict_body(st, prm, cal, j, t, horizon)
+                elif kind == BLOCK:
+                    _predict_body(st, prm, cal, n, t, horizon)
+            else:  # touching without approaching: a resting contact, which hard disks lack
+                _predict_pair(st, prm, cal, p, t, horizon)
+            # a resting contact counts as a forced-elastic event: a run stuck in one stops
+            status = _guard(guard, ep, n, forced or not hit, t, record)
+            if status != OK:
+                return status
+        elif t >= horizon:
+            vmax = fastest_x_speed(st.vel, prm)
+            horizon = t + image_safe_time(vmax, prm)
+            _predict_all(st, prm, cal, t, horizon)
+    return OK

@@ -1,0 +1,254 @@
+"""The event-driven method on the shear cell: no collision missed, energy and the block's
+momentum accounted for, the same bits every time and after a resume, collapse detected,
+and the method chosen and handed over as the config says."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from snoflo.solver import records
+from snoflo.solver.config import RunConfig
+from snoflo.solver.failures import SolverFailure
+from snoflo.solver.run import RunRecord, Simulation
+from snoflo.solver.state import state_from_arrays
+from snoflo.solver.summary import summarize, to_json
+
+
+def ed_config(
+    load: float = 2000.0,
+    speed: float = 10_000.0,
+    seed: int = 0,
+    duration: float = 0.02,
+    intervals: int = 2,
+    method: str = "event_driven",
+    particles: dict | None = None,
+    numerics: dict | None = None,
+    drive: dict | None = None,
+) -> RunConfig:
+    return RunConfig.model_validate(
+        {
+            "scene": {"jitter": 0.01},
+            "particles": particles or {},
+            "drive": {"overburden": load, "shear_speed_d_per_s": speed, **(drive or {})},
+            "numerics": {"method": method, **(numerics or {})},
+            "run": {"duration": duration, "interval": duration / intervals, "seed": seed},
+        }
+    )
+
+
+def smallest_gap(sim: Simulation) -> float:
+    """The smallest gap between any two bodies over their nearest images, in NumPy [d]."""
+    st, prm = sim.state, sim.params
+    d, period, w = prm.d, prm.period, prm.n_wall
+    top = st.top[0]
+    walls_x = (np.arange(w) + 0.5) * d
+    floor = np.column_stack([walls_x, np.zeros(w)])
+    block = np.column_stack([np.mod(walls_x + top["x"], period), np.full(w, top["y"])])
+    free = st.pos
+    partners = np.vstack([free, floor, block])
+    dx = partners[None, :, 0] - free[:, None, 0]
+    dx -= period * np.round(dx / period)
+    dy = partners[None, :, 1] - free[:, None, 1]
+    dist = np.hypot(dx, dy)
+    n = len(free)
+    dist[np.arange(n), np.arange(n)] = np.inf
+    return float(dist.min() / d - 1.0)
+
+
+@pytest.mark.parametrize(
+    "load, speed, seed",
+    [(2000.0, 10_000.0, 0), (2000.0, 5000.0, 1), (4905.0, 10_000.0, 2), (2000.0, 2000.0, 3)],
+)
+def test_no_pair_ever_overlaps(load, speed, seed):
+    """Looked at every 50 us (a quarter of the time a disk takes to cross another at the
+    shear speed), no two bodies of a run ever overlap: a missed collision would let two
+    disks pass through each other."""
+    sim = Simulation(ed_config(load, speed, seed, duration=0.02))
+    worst = math.inf
+    for k in range(1, 401):
+        sim.advance_to(0.02 * k / 400)
+        worst = min(worst, smallest_gap(sim))
+    assert sim.state.guard[0]["collisions"] > 1000
+    assert worst > -1e-9
+
+
+@pytest.mark.parametrize("gravity_on_disks", [False, True])
+def test_elastic_run_conserves_energy(gravity_on_disks):
+    """With e = 1 no collision dissipates, and the drive's and gravity's work, summed from
+    the impulses, is the disks' gain of kinetic energy, read from their velocities (over
+    a few ms: nothing dissipates the drive's work, and the flow heats up)."""
+    config = ed_config(
+        duration=0.004, particles={"restitution": 1.0}, drive={"gravity_on_disks": gravity_on_disks}
+    )
+    rows = [iv["measurements"] for iv in Simulation(config).run().intervals]
+    for row in rows:
+        assert row["energy_dissipated"] == 0.0
+        assert row["energy_input"] != 0.0
+        assert row["kinetic_energy_change"] == pytest.approx(row["energy_input"], rel=1e-9)
+
+
+def test_block_momentum_balance():
+    """The impulses the disks give the block minus its weight change its momentum: the
+    load residual of an interval is the block's change of vertical speed over g T."""
+    config = ed_config(duration=0.02, intervals=4)
+    sim = Simulation(config)
+    for boundary in sim.schedule:
+        vy_start = float(sim.state.top[0]["vy"])
+        t_start = sim.time
+        sim.advance_to(boundary.time)
+        row = sim.close_interval()["measurements"]
+        dv = float(sim.state.top[0]["vy"]) - vy_start
+        g, span = config.drive.gravity, sim.time - t_start
+        assert row["load_residual"] == pytest.approx(dv / (g * span), rel=1e-8, abs=1e-12)
+
+
+def test_same_config_same_bits_and_resume():
+    """Two runs of a config agree bit for bit, and so does one resumed from the state and
+    record it had at an inner boundary (the calendar is rebuilt from the state there)."""
+    config = ed_config(duration=0.02, intervals=4)
+    whole = Simulation(config)
+    whole.run()
+    again = Simulation(config)
+    again.run()
+    first = Simulation(config)
+    for boundary in first.schedule[:2]:
+        first.advance_to(boundary.time)
+        if boundary.interval_end:
+            first.close_interval()
+    state = first.state.copy()
+    record = RunRecord(
+        intervals=list(first.record.intervals),
+        interval_start=first.record.interval_start,
+        start_energy=first.record.start_energy,
+    )
+    resumed = Simulation(config, state, record)
+    resumed.run()
+    for other in (again, resumed):
+        for name, a in whole.state.arrays().items():
+            assert a.tobytes() == other.state.arrays()[name].tobytes(), name
+        rows = [iv["measurements"] for iv in other.record.intervals]
+        # as JSON text: NaN (an undefined measurement) equals itself there
+        assert json.dumps(rows) == json.dumps([iv["measurements"] for iv in whole.record.intervals])
+
+
+def test_collapse_in_a_dense_heavy_scene_stops_the_run():
+    """Under 40 kPa sheared at 500 d/s the disks are pressed for longer than a contact
+    lasts: the guard's share of forced-elastic collisions (or their rate) stops the run
+    with the cause and the number."""
+    config = ed_config(load=40_000.0, speed=500.0, duration=0.05, intervals=1)
+    with pytest.raises(SolverFailure) as failed:
+        Simulation(config).run()
+    assert failed.value.cause in ("forced_elastic", "collision_rate")
+    assert failed.value.time < 0.05
+    assert "inelastic collapse" in str(failed.value)
+
+
+def test_auto_hands_over_to_soft_and_says_so():
+    """With auto, a scene whose collisions the guard finds enduring goes on with soft
+    disks from the same state: the run ends, its record names the hand-over, and the rows
+    say which method computed how much of each interval."""
+    config = ed_config(
+        duration=0.1, intervals=4, method="auto", numerics={"max_elastic_fraction": 0.01}
+    )
+    assert config.starts_event_driven
+    sim = Simulation(config)
+    record = sim.run()
+    assert record.handover is not None
+    assert record.handover["cause"] == "forced_elastic"
+    assert sim.state.guard is None
+    shares = [iv["measurements"]["event_driven_fraction"] for iv in record.intervals]
+    assert shares[-1] == 0.0 and 0.0 < max(shares)
+    t_h = record.handover["time"]
+    for iv in record.intervals:
+        row = iv["measurements"]
+        if row["t_start"] >= t_h:
+            assert row["steps"] > 0 and math.isfinite(row["contact_time_fraction"])
+    summary = summarize(
+        config.model_dump(mode="json"), [iv["measurements"] for iv in record.intervals]
+    )
+    assert summary["method"] == "event_driven, then soft"
+
+
+def test_auto_chooses_by_the_load_number():
+    """auto starts event-driven where the load number is small (fast shear, light load)
+    and soft where it is not; the derived values say which."""
+    light = ed_config(method="auto")
+    heavy = ed_config(load=40_000.0, speed=5000.0, method="auto")
+    assert light.load_number < 0.015 < heavy.load_number
+    assert light.derived()["method"] == "event_driven"
+    assert heavy.derived()["method"] == "soft"
+    assert Simulation(heavy).events is None
+
+
+def test_contact_fractions_are_null_not_zero():
+    """Instantaneous collisions have no contact time: those fractions are null in the
+    summary JSON, the collision counts are there, and the method is named."""
+    config = ed_config()
+    rows = [iv["measurements"] for iv in Simulation(config).run().intervals]
+    doc = json.loads(to_json(summarize(config.model_dump(mode="json"), rows)))
+    assert doc["method"] == "event_driven"
+    for row in doc["intervals"]:
+        for name in ("contact_time_fraction", "multi_contact_time_fraction",
+                     "multi_stress_ratio", "shear_fraction"):  # fmt: skip
+            assert row[name] is None
+        assert row["collision_frequency"] > 0.0
+        assert 0.0 <= row["elastic_collision_fraction"] < 0.35
+        assert row["event_driven_fraction"] == 1.0
+        assert row["steps"] == 0
+
+
+def test_both_methods_count_collisions_alike():
+    """At 2 kPa and 10^4 d/s collisions are brief and binary: the soft method's contact
+    onsets and the event-driven collisions per disk and second agree within a factor 1.5."""
+    ed = Simulation(ed_config(duration=0.05, intervals=1)).run().intervals[0]["measurements"]
+    soft = Simulation(ed_config(duration=0.05, intervals=1, method="soft")).run()
+    soft_row = soft.intervals[0]["measurements"]
+    assert soft_row["elastic_collision_fraction"] != soft_row["elastic_collision_fraction"]
+    ratio = ed["collision_frequency"] / soft_row["collision_frequency"]
+    assert 1 / 1.5 < ratio < 1.5
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        ({"particles": {"friction": 0.5}}, "particles.friction"),
+        ({"scene": {"polydispersity": 0.1}}, "scene.polydispersity"),
+        ({"run": {"rheology": True}}, "run.rheology"),
+        ({"numerics": {"neighbour_search": "cell_list"}}, "cell_list"),
+        ({"numerics": {"partitions": 2}}, "partitions"),
+        ({"scene": {"rows": 40, "cols": 30, "width": 30}}, "at most 1000 free disks"),
+    ],
+)
+def test_event_driven_refuses_what_it_does_not_model(extra, needle):
+    data = {"numerics": {"method": "event_driven"}}
+    for section, values in extra.items():
+        data.setdefault(section, {}).update(values)
+    with pytest.raises(ValueError, match=needle):
+        RunConfig.model_validate(data)
+
+
+def test_guard_limits_need_a_hard_disk_method():
+    with pytest.raises(ValueError, match="max_elastic_fraction"):
+        RunConfig.model_validate({"numerics": {"max_elastic_fraction": 0.5}})
+
+
+def test_older_interval_sums_are_upgraded():
+    """A checkpoint written before the collision sums were added reads back with them
+    zero and every older field kept."""
+    state = Simulation(ed_config(method="soft")).state
+    arrays = state.arrays()
+    names = [n for n in records.SUMS.names if n not in ("collisions", "forced_elastic",
+                                                         "event_time")]  # fmt: skip
+    old = np.zeros(1, dtype=[(n, "f8") for n in names])
+    for n in names:
+        old[n] = np.arange(len(names))[names.index(n)] + 0.5
+    arrays["sums"] = old
+    back = state_from_arrays(arrays)
+    assert back.sums.dtype == records.SUMS
+    for n in names:
+        assert back.sums[0][n] == old[0][n]
+    assert back.sums[0]["collisions"] == 0.0
