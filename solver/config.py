@@ -36,9 +36,10 @@ MAX_FREE_DISKS = 2_000_000
 #: free disks the event-driven method takes: it predicts over the static all-pairs list
 MAX_EVENT_DRIVEN_DISKS = 1000
 #: numerics.method = "auto" starts event-driven below this load number (see load_number):
-#: measured on the thesis scene at 2 kPa, hard disks hold at 10^4 d/s (0.010) and throw the
-#: block off its pile within 2 s in five runs of six at 5000 d/s (0.020)
-AUTO_LOAD_NUMBER = 0.015
+#: on the thesis scene at 2 kPa (bench.methods) hard disks held in every run at 6000 and
+#: 10^4 d/s (load numbers 0.017 and 0.010) and threw the block off its pile in some runs at
+#: 5000 d/s (0.020); from 5 kPa at 5000 d/s, and below 5000 d/s at 2 kPa, they collapsed
+AUTO_LOAD_NUMBER = 0.018
 #: collisions per window of the event-driven method's collapse guard
 EVENT_WINDOW = 2000
 #: the TC model's time as a fraction of the soft contact time t_c. Measured on the thesis

@@ -33,8 +33,8 @@ EXTRAS = (
 
 def warm_up() -> float:
     """Run a few steps in every integrator x law x search, in one part and in two (the
-    threaded kernels), and of each extra (friction, dispersity, both: with the rheology
-    they switch on); returns the wall time [s]."""
+    threaded kernels), of each extra (friction, dispersity, both: with the rheology they
+    switch on) and of the event-driven method; returns the wall time [s]."""
     started = time.perf_counter()
     for extra in EXTRAS:
         for search, parts in SEARCHES:
@@ -58,4 +58,9 @@ def warm_up() -> float:
                     )
                 )
             collide(45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0, integrator, law)
+    # the event-driven loop, with a scanned calendar and with a heap (more than 256 pairs)
+    for scene in ({}, {"rows": 4, "cols": 8, "width": 8}):
+        numerics = {"method": "event_driven"}
+        run = {"duration": 2e-4, "interval": 1e-4}
+        run_config(RunConfig.model_validate({"scene": scene, "numerics": numerics, "run": run}))
     return time.perf_counter() - started

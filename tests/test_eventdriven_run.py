@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from snoflo.solver import records
-from snoflo.solver.config import RunConfig
+from snoflo.solver.config import AUTO_LOAD_NUMBER, RunConfig
 from snoflo.solver.failures import SolverFailure
 from snoflo.solver.run import RunRecord, Simulation
 from snoflo.solver.state import state_from_arrays
@@ -178,7 +178,7 @@ def test_auto_chooses_by_the_load_number():
     and soft where it is not; the derived values say which."""
     light = ed_config(method="auto")
     heavy = ed_config(load=40_000.0, speed=5000.0, method="auto")
-    assert light.load_number < 0.015 < heavy.load_number
+    assert light.load_number < AUTO_LOAD_NUMBER < heavy.load_number
     assert light.derived()["method"] == "event_driven"
     assert heavy.derived()["method"] == "soft"
     assert Simulation(heavy).events is None

@@ -3,13 +3,13 @@ prediction horizon or the boundary; the profiles are sampled on the way.
 
 Each listed pair has one entry in the calendar, its predicted contact time (absolute [s]):
 a heap (O(log P) a change) or, for a few pairs, a plain array scanned for its earliest
-entry, which orders events the same way.
-A collision changes the velocities of its participants only, so only their pairs are
-predicted again: a disk's own pairs, and for the block every pair of a top-row disk. The
-predictions reach as far as the horizon, beyond which a pair could meet through a periodic
-image they do not try (solver.freeflight.image_safe_time); there every pair is predicted
-anew. The calendar is rebuilt from the state at the start of every call, so that a run
-resumed from a checkpoint predicts exactly what the uninterrupted run did.
+entry, which orders events the same way. A collision changes the velocities of its
+participants only, so only their pairs are predicted again: a disk's own pairs, and for the
+block every pair of a top-row disk. Predictions look as far ahead as the horizon, where
+every pair is predicted anew: a short horizon passes more pairs over at once, a long one
+needs fewer fresh predictions. The calendar is rebuilt from the state at the start of every
+call, so that a run resumed from a checkpoint predicts exactly what the uninterrupted run
+did.
 
 The collapse guard counts collisions in windows of `ep.window`: a window whose collisions
 come faster than `ep.max_rate` per free disk per contact time, or of which more than
@@ -20,13 +20,27 @@ import math
 
 from ..codes import FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC, OK
 from ..events import check_bodies, fail, sample_profile
-from ..freeflight import fastest_x_speed, image_safe_time
+from ..freeflight import fastest_x_speed
 from ..geometry import min_image, partner_position
 from ..integrate import fly
 from ..jit import inlined, kernel
 from .calendar import build_calendar, earliest, next_event, reschedule
 from .collide import BLOCK, FLOOR, FREE, collide_pair, restitution
 from .pairs import pair_contact_time
+
+#: the prediction horizon: the time in which the fastest relative motion in x crosses this
+#: many periods (a pair tries the images within its own reach, so this sets only how far
+#: ahead predictions look: longer, fewer re-predictions of every pair; shorter, more pairs
+#: passed over at once)
+HORIZON_PERIODS = 3.0
+
+
+@inlined
+def _horizon(vmax, prm):
+    """Prediction horizon [s] for bodies no faster than vmax [m/s] in x."""
+    if vmax == 0.0:
+        return math.inf
+    return HORIZON_PERIODS * prm.period / (2.0 * vmax)
 
 
 @inlined
@@ -61,10 +75,40 @@ def _predict_pair(st, prm, cal, p, t, horizon):
 
 
 @inlined
-def _predict_body(st, prm, cal, b, t, horizon):
-    """Predict again every pair of body b (a free disk, or n_free for the block)."""
-    for k in range(cal.body_count[b]):
-        _predict_pair(st, prm, cal, cal.body_pairs[b, k], t, horizon)
+def _predict_row(st, prm, cal, i, row, t, horizon):
+    """Predict again the pairs of disk i with the floor row (row 0) or the block's (1).
+
+    A row whose height the disk cannot reach within the horizon has all its pairs passed
+    over at once: the test of pair_contact_time, for the row (disks of one size)."""
+    top = st.top[0]
+    t_max = horizon - t
+    if row == 0:
+        ry, wy, a = -st.pos[i, 1], -st.vel[i, 1], prm.g_disks
+    else:
+        ry, wy, a = top.y - st.pos[i, 1], top.vy - st.vel[i, 1], prm.g_disks - prm.g
+    first = cal.wall_pairs[i] + row * prm.n_wall
+    if abs(ry) - prm.d > (abs(wy) + 0.5 * abs(a) * t_max) * t_max:
+        for p in range(first, first + prm.n_wall):
+            _schedule(cal, p, math.inf)
+        return
+    for p in range(first, first + prm.n_wall):
+        _predict_pair(st, prm, cal, p, t, horizon)
+
+
+@inlined
+def _predict_disk(st, prm, cal, i, t, horizon):
+    """Predict again every pair of free disk i."""
+    for k in range(cal.body_count[i]):
+        _predict_pair(st, prm, cal, cal.body_pairs[i, k], t, horizon)
+    _predict_row(st, prm, cal, i, 0, t, horizon)
+    _predict_row(st, prm, cal, i, 1, t, horizon)
+
+
+@inlined
+def _predict_block(st, prm, cal, t, horizon):
+    """Predict again every pair of the block's row."""
+    for i in range(st.pos.shape[0]):
+        _predict_row(st, prm, cal, i, 1, t, horizon)
 
 
 @inlined
@@ -177,7 +221,7 @@ def advance_events(st, prm, ep, cal, ws, info, t_end, max_events):
     n = st.pos.shape[0]
     t = clock.t
     vmax = fastest_x_speed(st.vel, prm)
-    horizon = t + image_safe_time(vmax, prm)
+    horizon = t + _horizon(vmax, prm)
     _predict_all(st, prm, cal, t, horizon)
     events = 0
     while t < t_end and events < max_events:
@@ -205,12 +249,12 @@ def advance_events(st, prm, ep, cal, ws, info, t_end, max_events):
                     v = max(v, abs(st.vel[j, 0]))
                 if v > vmax:  # a faster body reaches the images sooner
                     vmax = v
-                    horizon = min(horizon, t + image_safe_time(vmax, prm))
-                _predict_body(st, prm, cal, i, t, horizon)
+                    horizon = min(horizon, t + _horizon(vmax, prm))
+                _predict_disk(st, prm, cal, i, t, horizon)
                 if kind == FREE:
-                    _predict_body(st, prm, cal, j, t, horizon)
+                    _predict_disk(st, prm, cal, j, t, horizon)
                 elif kind == BLOCK:
-                    _predict_body(st, prm, cal, n, t, horizon)
+                    _predict_block(st, prm, cal, t, horizon)
             else:  # touching without approaching: a resting contact, which hard disks lack
                 _predict_pair(st, prm, cal, p, t, horizon)
             # a resting contact counts as a forced-elastic event: a run stuck in one stops
@@ -219,6 +263,6 @@ def advance_events(st, prm, ep, cal, ws, info, t_end, max_events):
                 return status
         elif t >= horizon:
             vmax = fastest_x_speed(st.vel, prm)
-            horizon = t + image_safe_time(vmax, prm)
+            horizon = t + _horizon(vmax, prm)
             _predict_all(st, prm, cal, t, horizon)
     return OK

@@ -40,8 +40,10 @@ class Calendar(NamedTuple):
     time: np.ndarray  #: (P,) predicted contact time [s] (inf: none within the horizon)
     heap: np.ndarray  #: (P,) int64 pair at each heap slot
     slot: np.ndarray  #: (P,) int64 heap slot of each pair
-    body_pairs: np.ndarray  #: (N + 1, K) int64 pairs of disk b, row N the block's (-1: none)
-    body_count: np.ndarray  #: (N + 1,) int64 pairs of each row
+    body_pairs: np.ndarray  #: (N, N - 1) int64 pairs of disk b with the other free disks
+    body_count: np.ndarray  #: (N,) int64 pairs of each row
+    wall_pairs: np.ndarray  #: (N,) int64 pair of disk i and floor disk 0; its W - 1 other
+    #: floor pairs follow, then its W pairs with the block's row
     scan: bool  #: find the first event by a scan of `time` (no heap kept)
 
 
@@ -72,18 +74,21 @@ def make_calendar(state: SolverState, n_wall: int, scan: bool | None = None) -> 
     n_pairs = state.n_pairs
     pi = state.pair_i[:n_pairs]
     pj = state.pair_j[:n_pairs]
-    rows = [np.flatnonzero((pi == b) | (pj == b)) for b in range(n)]
-    rows.append(np.flatnonzero(pj >= n + n_wall))
-    width = max(len(r) for r in rows)
-    body_pairs = np.full((n + 1, width), -1, dtype=np.int64)
+    rows = [np.flatnonzero(((pi == b) & (pj < n)) | (pj == b)) for b in range(n)]
+    body_pairs = np.full((n, max(n - 1, 1)), -1, dtype=np.int64)
     for b, r in enumerate(rows):
         body_pairs[b, : len(r)] = r
+    wall_pairs = np.array([np.flatnonzero((pi == i) & (pj == n))[0] for i in range(n)])
+    expected = wall_pairs[:, None] + np.arange(2 * n_wall)
+    if not np.array_equal(pj[expected], np.broadcast_to(n + np.arange(2 * n_wall), expected.shape)):
+        raise ValueError("the event-driven method needs the all-pairs list of solver.state")
     return Calendar(
         time=np.full(n_pairs, np.inf),
         heap=np.arange(n_pairs, dtype=np.int64),
         slot=np.arange(n_pairs, dtype=np.int64),
         body_pairs=body_pairs,
         body_count=np.array([len(r) for r in rows], dtype=np.int64),
+        wall_pairs=wall_pairs.astype(np.int64),
         scan=n_pairs <= SCAN_MAX_PAIRS if scan is None else scan,
     )
 

@@ -2,11 +2,10 @@
 
 A free disk flies under `g_disks`, a floor disk stands still, a top-row disk moves with the
 block (the drive's speed u in x, free fall under g in y). In x the pair meets as the
-minimum image or one of its two neighbours: within a horizon of
-solver.freeflight.image_safe_limit no pair reaches an image farther off. The minimum image r_x
-lies within half a period and the contact distance is less than that, so the neighbour at
-r_x + L is met only with w_x < 0, the one at r_x - L only with w_x > 0: two images are
-tried.
+minimum image r_x or as an image k periods off. r_x lies within half a period and the
+contact distance is less than that, so the images at r_x + k L (k >= 1) are met only with
+w_x < 0, those at r_x - k L only with w_x > 0, and only while |r_x +- k L| - s <= |w_x| t_max:
+those are tried, nearest first.
 """
 
 import math
@@ -16,6 +15,10 @@ from ..geometry import min_image, partner_position
 from ..grains import contact_distance
 from ..jit import inlined
 from .predict import contact_time
+
+#: most periodic images tried ahead of the minimum image: a horizon t_max must keep
+#: |w_x| t_max below MAX_IMAGES periods (solver.eventdriven.loop's does, by far)
+MAX_IMAGES = 64
 
 
 @inlined
@@ -42,10 +45,16 @@ def pair_contact_time(st, prm, p, t_max):
     rx = min_image(xj - pos[i, 0], prm.period)
     wx = vxj - vxi
     first = contact_time(rx, ry, wx, wy, a, s, t_max)
-    # the image a period ahead can only be met moving back towards it, and the other way
-    # round: of the two neighbours, only the one the pair heads for is tried
+    # an image k periods ahead can only be met moving back towards it, and the other way
+    # round: only the images the pair heads for are tried, as far as it reaches in x
+    if wx == 0.0:
+        return first
     ahead = -prm.period if wx > 0.0 else prm.period
-    if wx != 0.0 and abs(wx) * t_max > abs(rx + ahead) - s:  # within reach in x
-        t = contact_time(rx + ahead, ry, wx, wy, a, s, t_max)
-        first = min(first, t)
+    reach = abs(wx) * t_max + s
+    x = rx + ahead
+    for _ in range(MAX_IMAGES):
+        if abs(x) >= reach:
+            break
+        first = min(first, contact_time(x, ry, wx, wy, a, s, t_max))
+        x += ahead
     return first
