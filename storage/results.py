@@ -65,8 +65,13 @@ def _write_rows(f: h5py.File, start: int, rows: list[dict], profiles: list[dict]
     if not rows:
         return
     for col in f["intervals"]:
-        dtype = np.int64 if col in INTEGER_COLUMNS else np.float64
-        f["intervals"][col][start:stop] = np.array([row[col] for row in rows], dtype=dtype)
+        integer = col in INTEGER_COLUMNS
+        # rows of an older version lack the measurements added since: undefined there
+        missing = -1 if integer else np.nan
+        values = [row.get(col, missing) for row in rows]
+        f["intervals"][col][start:stop] = np.array(
+            values, dtype=np.int64 if integer else np.float64
+        )
     for name in f["profiles"]:
         if name != "y_d":
             f["profiles"][name][start:stop] = np.array([pr[name] for pr in profiles])

@@ -16,6 +16,9 @@ from snoflo.solver.failures import SolverFailure
 from snoflo.solver.run import RunRecord, Simulation
 from snoflo.solver.state import state_from_arrays
 from snoflo.solver.summary import summarize, to_json
+from snoflo.storage.checkpoint import load_latest
+from snoflo.storage.runner import run_to_directory
+from snoflo.storage.summary import load_summary
 
 
 def ed_config(
@@ -252,3 +255,36 @@ def test_older_interval_sums_are_upgraded():
     for n in names:
         assert back.sums[0][n] == old[0][n]
     assert back.sums[0]["collisions"] == 0.0
+
+
+def test_a_hand_over_is_kept_in_checkpoints_results_and_resumes_bit_for_bit(tmp_path):
+    """A run directory of auto that handed over: its summary names the method and the
+    hand-over, its newest checkpoint holds it, and the run resumed from a state after it
+    ends as the uninterrupted run does."""
+    config = ed_config(
+        duration=0.1, intervals=4, method="auto", numerics={"max_elastic_fraction": 0.01}
+    )
+    run_to_directory(config, tmp_path / "run")
+    summary = load_summary(tmp_path / "run")
+    assert summary["method"] == "event_driven, then soft"
+    assert summary["handover"]["cause"] == "forced_elastic"
+    assert load_latest(tmp_path / "run").record.handover == summary["handover"]
+    whole = Simulation(config)
+    whole.run()
+    part = Simulation(config)
+    for boundary in part.schedule[:3]:
+        part.advance_to(boundary.time)
+        if boundary.interval_end:
+            part.close_interval()
+    assert part.record.handover is not None and part.state.guard is None
+    record = RunRecord(
+        intervals=list(part.record.intervals),
+        interval_start=part.record.interval_start,
+        start_energy=part.record.start_energy,
+        handover=part.record.handover,
+    )
+    resumed = Simulation(config, part.state.copy(), record)
+    resumed.run()
+    for name, a in whole.state.arrays().items():
+        assert a.tobytes() == resumed.state.arrays()[name].tobytes(), name
+    assert resumed.record.handover == whole.record.handover
