@@ -12,6 +12,7 @@ import pytest
 
 from snoflo.solver import records
 from snoflo.solver.config import AUTO_LOAD_NUMBER, RunConfig
+from snoflo.solver.eventdriven.method import make_calendar
 from snoflo.solver.failures import SolverFailure
 from snoflo.solver.run import RunRecord, Simulation
 from snoflo.solver.state import state_from_arrays
@@ -288,3 +289,19 @@ def test_a_hand_over_is_kept_in_checkpoints_results_and_resumes_bit_for_bit(tmp_
     for name, a in whole.state.arrays().items():
         assert a.tobytes() == resumed.state.arrays()[name].tobytes(), name
     assert resumed.record.handover == whole.record.handover
+
+
+def test_heap_and_scanned_calendars_run_the_same_events():
+    """The calendar of a large scene is a heap, of a small one a scanned array: both order
+    events by (time, pair), so a run is the same bit for bit with either."""
+    config = ed_config(duration=0.01, intervals=1)
+    runs = []
+    for scan in (True, False):
+        sim = Simulation(config)
+        assert sim.events is not None
+        sim.events.calendar = make_calendar(sim.state, sim.params.n_wall, scan=scan)
+        sim.run()
+        runs.append(sim)
+    assert runs[0].state.guard[0]["collisions"] > 100
+    for name, a in runs[0].state.arrays().items():
+        assert a.tobytes() == runs[1].state.arrays()[name].tobytes(), name

@@ -41,15 +41,30 @@ def final_state(run_dir):
     return load_latest(run_dir).state
 
 
-def assert_same_run(a, b):
-    """Every measurement, profile, snapshot and final state array equal, bit for bit."""
+#: measurements added after 0.1.x: the rows a 0.1 run computed do not have them
+ADDED_SINCE_0_1 = (
+    "collision_frequency",
+    "elastic_collision_fraction",
+    "load_residual",
+    "event_driven_fraction",
+)
+
+
+def assert_same_run(a, b, added=()):
+    """Every measurement, profile, snapshot and final state array equal, bit for bit; of
+    the measurements `added` since a's first rows were computed, the rows a lacks them in
+    are passed over (the rows computed since must have them)."""
     ra, rb = read_results(a), read_results(b)
     assert ra["meta"]["status"] == rb["meta"]["status"] == "completed"
     assert len(ra["intervals"]) == len(rb["intervals"])
     for x, y in zip(ra["intervals"], rb["intervals"], strict=True):
         assert x.keys() == y.keys()
         for key in x:  # bit for bit; an undefined value (NaN) in both counts as equal
+            if key in added and np.isnan(x[key]):
+                continue
             assert np.array_equal(x[key], y[key], equal_nan=True), key
+    for key in added:  # the last interval was computed by this version
+        assert np.array_equal(ra["intervals"][-1][key], rb["intervals"][-1][key], equal_nan=True)
     for name in ra["profiles"]:
         np.testing.assert_array_equal(ra["profiles"][name], rb["profiles"][name])
     sa, sb = final_state(a), final_state(b)
@@ -241,7 +256,7 @@ def test_a_run_directory_of_0_1_extends_bit_for_bit(name, tmp_path):
     config = read_config(old)
     assert config.run.duration == 0.4
     run_to_directory(config, ref)
-    assert_same_run(old, ref)
+    assert_same_run(old, ref, added=ADDED_SINCE_0_1)
     assert (
         json.loads(h5py.File(checkpoint_paths(old)[0][1]).attrs["meta"])["format"]
         == ckpt_module.FORMAT
