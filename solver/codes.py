@@ -35,7 +35,5 @@ CAUSES = {
     FAIL_COLLISION_RATE: "collision_rate",
     FAIL_FORCED_ELASTIC: "forced_elastic",
 }
-#: the failures of the event-driven method that mean the scene needs soft disks: its
-#: collapse guard, and the block thrown off the pile (a rigid pile bounces it up, where soft
-#: disks take its landing over many contacts)
-COLLAPSE = (FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC, FAIL_FLEW_OFF)
+#: the failures of the event-driven method's collapse guard: the scene needs soft disks
+COLLAPSE = (FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC)

@@ -72,6 +72,12 @@ def describe(code: int, info, config: RunConfig) -> SolverFailure:
             f"overburden {config.drive.overburden:g} Pa cannot hold the flow at "
             f"{config.shear_speed:g} m/s (raise numerics.max_flow_depth if this is intended)"
         )
+        if config.starts_event_driven:
+            msg += (
+                f"; with hard disks a rigid pile bounces the block up where soft disks take "
+                f"its landing over many contacts (load number {config.load_number:.3g}): "
+                "numerics.method = 'soft' models this scene"
+            )
     elif code == codes.FAIL_JUMP_OVERLAP:
         msg = (
             f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "

@@ -46,7 +46,8 @@ def interval_measurements(
 
     Where the event-driven method covered any of the interval, the measurements of
     enduring contacts (contact-time fractions, the multi-contact stress ratio) are not
-    defined: NaN, never zero. The forced-elastic share is the event-driven method's alone.
+    defined: NaN, never zero. The forced-elastic share is the event-driven method's alone,
+    given for the intervals it computed whole.
     """
     s = sums[0]
     t = float(s["time"])
@@ -69,8 +70,9 @@ def interval_measurements(
         "multi_overlap_time_fraction": float(s["multi_overlap"]) / t * undefined,
         "flow_depth_d": float(s["y_top"]) / t / prm.d,
         "collision_frequency": collisions / (n_free * t),
+        # the guard's share, of an interval the event-driven method computed whole
         "elastic_collision_fraction": (
-            _ratio(float(s["forced_elastic"]), collisions) if hard else math.nan
+            _ratio(float(s["forced_elastic"]), collisions) if s["event_time"] >= t else math.nan
         ),
         # the block's mean weight borne by the disks against its weight: zero but for the
         # change of its momentum over the interval

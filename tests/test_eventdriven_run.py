@@ -305,3 +305,13 @@ def test_heap_and_scanned_calendars_run_the_same_events():
     assert runs[0].state.guard[0]["collisions"] > 100
     for name, a in runs[0].state.arrays().items():
         assert a.tobytes() == runs[1].state.arrays()[name].tobytes(), name
+
+
+def test_a_block_bounced_off_its_pile_fails_naming_the_hard_disks():
+    """At 2 kPa and 4000 d/s (load number 0.025) a rigid pile throws the block up past
+    the ceiling: the run fails as a soft one would, and the message says why hard disks do."""
+    config = ed_config(speed=4000.0, seed=0, duration=0.25, intervals=1)
+    with pytest.raises(SolverFailure) as failed:
+        Simulation(config).run()
+    assert failed.value.cause == "flew_off"
+    assert "hard disks" in str(failed.value) and "load number 0.025" in str(failed.value)
