@@ -10,6 +10,7 @@ the modern one (Walton-Braun, velocity Verlet, dt = 1e-7 s); wall times are one 
 compile time excluded, best of the seeds' per-run times, the two methods alternating.
 
     python -m bench.methods [--duration 1.0] [--seeds 3] [--out bench/results]
+    python -m bench.methods --chart-only   # the chart again from methods.json
 """
 
 from __future__ import annotations
@@ -132,8 +133,16 @@ def chart(results: list[dict], thesis: dict, path: Path) -> None:
             axes[0, col].errorbar(xs, [r["stress_ratio"] for r in rows],
                                   yerr=[r["stress_ratio_error"] for r in rows], marker=marker,
                                   capsize=3, label=method)  # fmt: skip
-            axes[1, col].plot(xs, [r["wall_per_simulated_s"] for r in rows], marker=marker,
-                              label=method)  # fmt: skip
+            held = [(x, r["wall_per_simulated_s"]) for x, r in zip(xs, rows, strict=True)
+                    if r["failed"] < len(r["runs"])]  # fmt: skip
+            fell = [(x, r["wall_per_simulated_s"]) for x, r in zip(xs, rows, strict=True)
+                    if r["failed"] == len(r["runs"])]  # fmt: skip
+            if held:
+                axes[1, col].plot(*zip(*held, strict=True), marker=marker, label=method)
+            if fell:
+                failed = f"{method}: every run failed (time until it stopped)"
+                axes[1, col].plot(*zip(*fell, strict=True), "x", color="C1", ls="none",
+                                  label=failed)  # fmt: skip
         ref = [(x_of(s), v["stress_ratio"]) for s, v in thesis.items() if s in scenes]
         if ref:
             axes[0, col].plot(*zip(*sorted(ref), strict=True), "k--", marker=".", label="thesis")
@@ -153,9 +162,14 @@ def main(argv=None) -> None:
     parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds a run")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--out", default="bench/results")
+    parser.add_argument("--chart-only", action="store_true", help="redraw from methods.json")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.chart_only:
+        saved = json.loads((out / "methods.json").read_text())["results"]
+        chart(saved, thesis_rows(), out / "methods.png")
+        return
     results = []
     for load, speed in TABLE_1 + [s for s in TABLE_2 if s not in TABLE_1]:
         for r in run_scene(load, speed, args.seeds, args.duration):
