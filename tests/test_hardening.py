@@ -64,7 +64,7 @@ def post_raw(client, path: str, text: str):
 
 
 def test_every_numeric_field_is_counted():
-    assert len(numeric_fields()) == 32
+    assert len(numeric_fields()) == 34
 
 
 @pytest.mark.parametrize("token", NON_FINITE)
