@@ -116,9 +116,16 @@ def undisturbed(cfg, tmp_path, name):
     return out
 
 
+def defined(rows):
+    """Rows with an undefined value (NaN in the results file, null over HTTP) as None, so
+    that equal rows compare equal."""
+    return [{k: None if v is None or v != v else v for k, v in row.items()} for row in rows]
+
+
 def assert_same(run_dir, ref_dir):
     a, b = read_results(run_dir), read_results(ref_dir)
-    assert a["meta"]["status"] == "completed" and a["intervals"] == b["intervals"]
+    assert a["meta"]["status"] == "completed"
+    assert defined(a["intervals"]) == defined(b["intervals"])
     np.testing.assert_array_equal(load_latest(run_dir).state.pos, load_latest(ref_dir).state.pos)
 
 
@@ -129,7 +136,7 @@ def test_submit_completes_with_the_right_summary(server, tmp_path):
     assert run["status"] == "completed", run
     summary = server.client.get(f"/runs/{created['id']}/summary")
     ref = read_results(undisturbed(cfg, tmp_path, "ref"))
-    assert summary["intervals"] == ref["intervals"]
+    assert defined(summary["intervals"]) == defined(ref["intervals"])
     with pytest.raises(ApiError) as err:
         server.client.post("/runs", {"numerics": {"dt": -1}})
     assert err.value.status == 422 and err.value.detail[0]["loc"] == ["body", "numerics", "dt"]

@@ -75,7 +75,7 @@ def test_shifting_every_x_leaves_measurements_unchanged():
     moved, base = moved.close_interval()["measurements"], warm.close_interval()["measurements"]
     assert base["steps"] > 1000 and base["contact_time_fraction"] > 0.5
     for name, value in base.items():
-        assert moved[name] == pytest.approx(value, rel=1e-6, abs=1e-12), name
+        assert moved[name] == pytest.approx(value, rel=1e-6, abs=1e-12, nan_ok=True), name
 
 
 def test_overlap_counting_of_multi_contacts_includes_the_force_counting(short_thesis):
