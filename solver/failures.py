@@ -43,6 +43,29 @@ def energy_failure(row: dict, config: RunConfig) -> SolverFailure:
     return SolverFailure("energy_created", msg, row["t_end"], created)
 
 
+def _collapse_message(code: int, value: float, at: str, config: RunConfig) -> str:
+    """The event-driven collapse guard's message: what it counted, against which limit."""
+    elastic, rate = config.collapse_limits
+    if code == codes.FAIL_COLLISION_RATE:
+        counted = (
+            f"{value:.3g} collisions per free disk per contact time t_c = "
+            f"{config.contact_time:.3g} s over the last {EVENT_WINDOW} collisions, above "
+            f"numerics.max_collision_rate = {rate:g}"
+        )
+    else:
+        counted = (
+            f"the collapse guard made {value:.1%} of the last {EVENT_WINDOW} collisions "
+            f"elastic (repeats within {TC_FRACTION:g} t_c = "
+            f"{TC_FRACTION * config.contact_time:.3g} s, or slower than g t_c), above "
+            f"numerics.max_elastic_fraction = {elastic:g}"
+        )
+    return (
+        f"inelastic collapse: {counted}, {at}: contacts endure (load number "
+        f"{config.load_number:.3g}), which hard disks do not model; use numerics.method = "
+        "'soft' or 'auto'"
+    )
+
+
 def describe(code: int, info, config: RunConfig) -> SolverFailure:
     """The failure for kernel status `code` with its records.INFO record `info`."""
     d = config.particles.diameter
@@ -83,24 +106,8 @@ def describe(code: int, info, config: RunConfig) -> SolverFailure:
             f"free-flight jump landed in overlap {value / d:.3g} d, deeper than one step's "
             f"approach, {at}"
         )
-    elif code == codes.FAIL_COLLISION_RATE:
-        elastic, rate = config.collapse_limits
-        msg = (
-            f"inelastic collapse: {value:.3g} collisions per free disk per contact time t_c = "
-            f"{config.contact_time:.3g} s over the last {EVENT_WINDOW} collisions, above "
-            f"numerics.max_collision_rate = {rate:g}, {at}: contacts endure (load number "
-            f"{config.load_number:.3g}), which hard disks do not model; use "
-            "numerics.method = 'soft' or 'auto'"
-        )
-    elif code == codes.FAIL_FORCED_ELASTIC:
-        elastic, rate = config.collapse_limits
-        msg = (
-            f"inelastic collapse: the collapse guard made {value:.1%} of the last "
-            f"{EVENT_WINDOW} collisions elastic (repeats within {TC_FRACTION:g} t_c = "
-            f"{TC_FRACTION * config.contact_time:.3g} s, or slower than g t_c), above "
-            f"numerics.max_elastic_fraction = {elastic:g}, {at}: contacts endure (load number "
-            f"{config.load_number:.3g}); use numerics.method = 'soft' or 'auto'"
-        )
+    elif code in codes.COLLAPSE:
+        msg = _collapse_message(code, value, at, config)
     elif code == codes.FAIL_LIST_OVERFLOW:
         msg = f"neighbour list overflow: capacity {int(value)} pairs {at}"
     else:
