@@ -337,6 +337,9 @@ function runView(main, id) {
       if (err.status === 404 || err.status === 422) { main.replaceChildren(h("h1", {}, "No such run"), h("p", {}, detailText(err.detail))); }
       throw err;
     }
+    // the summary is fetched before the page changes, so that a status and its table appear together
+    let summary = null;
+    try { ({ body: summary } = await api(`/runs/${id}/summary`)); } catch (err) { if (err.status !== 409) throw err; }
     facts.replaceChildren(
       h("dt", {}, "status"), h("dd", { id: "run-status" }, statusBadge(run.status)),
       h("dt", {}, "progress"), h("dd", {}, progressBar(run.progress, "progress of this run")),
@@ -356,8 +359,6 @@ function runView(main, id) {
       };
       actions.replaceChildren(...(extend ? [extend] : []), ...actionButtons(run, duration));
     }
-    let summary = null;
-    try { ({ body: summary } = await api(`/runs/${id}/summary`)); } catch (err) { if (err.status !== 409) throw err; }
     const n = summary ? summary.intervals.length : 0;
     if (summary && (n !== shown.intervals || run.status !== shown.status)) {
       const ended = ["failed", "cancelled", "completed"].includes(run.status);
