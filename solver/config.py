@@ -18,9 +18,8 @@ from typing import Any
 
 from pydantic import BaseModel, model_validator
 
+from . import method_choice
 from .sections import (
-    DEFAULT_MAX_COLLISION_RATE,
-    DEFAULT_MAX_ELASTIC_FRACTION,
     DEFAULT_TOLERANCE,
     PARTITION_FROM,
     DriveConfig,
@@ -33,20 +32,6 @@ from .sections import (
 from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio
 
 MAX_FREE_DISKS = 2_000_000
-#: free disks the event-driven method takes: it predicts over the static all-pairs list
-MAX_EVENT_DRIVEN_DISKS = 1000
-#: numerics.method = "auto" starts event-driven below this load number (see load_number):
-#: on the thesis scene at 2 kPa (bench.methods) hard disks held in every run at 6000 and
-#: 10^4 d/s (load numbers 0.017 and 0.010) and threw the block off its pile in some runs at
-#: 5000 d/s (0.020); from 5 kPa at 5000 d/s, and below 5000 d/s at 2 kPa, they collapsed
-AUTO_LOAD_NUMBER = 0.018
-#: collisions per window of the event-driven method's collapse guard
-EVENT_WINDOW = 2000
-#: the TC model's time as a fraction of the soft contact time t_c. Measured on the thesis
-#: scene at 2 kPa: with t_c itself the guard made 15 % of the collisions elastic, which took
-#: the dissipation out of the dense part of the flow until the block was thrown up (within
-#: 1 s); with 0.3 t_c it acts on 6 % and the flow holds (0.1 t_c: 4 %)
-TC_FRACTION = 0.3
 MAX_STEPS = 10**12
 MAX_BOUNDARIES = 10**6
 #: largest memory one run may need; a worker on a 24 GiB machine runs two at once [bytes]
@@ -101,7 +86,7 @@ class RunConfig(Section):
             )
         self._check_schedule()
         if self.numerics.method != "soft":
-            self._check_event_driven()
+            method_choice.check_event_driven(self)
         if not self.contact_time > 0.0:
             raise ValueError(
                 f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
@@ -154,46 +139,6 @@ class RunConfig(Section):
                     f"run.{name} = {every:g} s gives more than {MAX_BOUNDARIES} "
                     f"boundaries in run.duration = {rn.duration:g} s"
                 )
-
-    def _check_event_driven(self) -> None:
-        """Refuse what the event-driven method does not model (frictionless disks of one
-        size, a static all-pairs list of at most MAX_EVENT_DRIVEN_DISKS)."""
-        method = f"numerics.method = '{self.numerics.method}'"
-        unmodelled = (
-            ("particles.friction", self.particles.friction, 0.0),
-            ("scene.polydispersity", self.scene.polydispersity, 0.0),
-        )
-        for name, value, only in unmodelled:
-            if value != only:
-                raise ValueError(
-                    f"{method} models frictionless disks of one size: {name} = {value:g} "
-                    f"needs numerics.method = 'soft'"
-                )
-        if self.run.rheology:
-            raise ValueError(
-                f"{method}: run.rheology needs contact stresses, which instantaneous "
-                "collisions do not have; use numerics.method = 'soft'"
-            )
-        if self.numerics.neighbour_search == "cell_list":
-            raise ValueError(
-                f"{method} predicts collisions over the all-pairs list: numerics."
-                "neighbour_search = 'cell_list' is for the soft method"
-            )
-        spacing = 1.0 + 2.0 * self.scene.jitter
-        if self.starts_event_driven and self.scene.cols * spacing > self.scene.width:
-            raise ValueError(
-                f"{method} starts hard disks apart, spaced (1 + 2 jitter) d = {spacing:g} d: "
-                f"scene.cols = {self.scene.cols} of them do not fit in scene.width = "
-                f"{self.scene.width}"
-            )
-        if self.numerics.partitions not in (None, 1):
-            raise ValueError(f"{method} runs on one part: numerics.partitions must be 1")
-        if self.n_free > MAX_EVENT_DRIVEN_DISKS:
-            raise ValueError(
-                f"{method} takes at most {MAX_EVENT_DRIVEN_DISKS} free disks (its collisions are "
-                f"predicted over all {self.n_free * (self.n_free - 1) // 2} pairs): use "
-                "numerics.method = 'soft'"
-            )
 
     def _check_representable(self) -> None:
         """Refuse configs whose derived quantities or arrays a worker cannot hold."""
@@ -388,34 +333,18 @@ class RunConfig(Section):
 
     @property
     def load_number(self) -> float:
-        """m_top g t_c / (m u) [-]: the load's impulse over one soft contact time against a
-        disk's momentum at the shear speed. Small, the block is held up by brief separate
-        collisions; near one, a disk under it is pressed for a contact time and more."""
-        u = abs(self.shear_speed)
-        if u == 0.0:
-            return math.inf
-        return self.top_mass * self.drive.gravity * self.contact_time / (self.particles.mass * u)
+        """m_top g t_c / (m u) [-] (solver.method_choice.load_number)."""
+        return method_choice.load_number(self)
 
     @property
     def starts_event_driven(self) -> bool:
-        """Whether the run starts with the event-driven method: numerics.method =
-        'event_driven', or 'auto' below the load number AUTO_LOAD_NUMBER."""
-        method = self.numerics.method
-        return method == "event_driven" or (
-            method == "auto" and self.load_number < AUTO_LOAD_NUMBER
-        )
+        """Whether the run starts event-driven (solver.method_choice)."""
+        return method_choice.starts_event_driven(self)
 
     @property
     def collapse_limits(self) -> tuple[float, float]:
-        """(largest forced-elastic share, largest collisions per disk per t_c) of the
-        event-driven method's collapse guard [-]."""
-        nu = self.numerics
-        elastic = nu.max_elastic_fraction
-        rate = nu.max_collision_rate
-        return (
-            DEFAULT_MAX_ELASTIC_FRACTION if elastic is None else elastic,
-            DEFAULT_MAX_COLLISION_RATE if rate is None else rate,
-        )
+        """The collapse guard's limits (solver.method_choice.collapse_limits) [-]."""
+        return method_choice.collapse_limits(self)
 
     @property
     def search(self) -> str:

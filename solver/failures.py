@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from . import codes
-from .config import EVENT_WINDOW, TC_FRACTION, RunConfig
+from .config import RunConfig
+from .method_choice import EVENT_WINDOW, TC_FRACTION
 
 
 class SolverFailure(RuntimeError):

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from snoflo.solver import records
-from snoflo.solver.config import AUTO_LOAD_NUMBER, RunConfig
+from snoflo.solver.config import RunConfig
 from snoflo.solver.eventdriven.method import make_calendar
 from snoflo.solver.failures import SolverFailure
+from snoflo.solver.method_choice import AUTO_LOAD_NUMBER
 from snoflo.solver.run import RunRecord, Simulation
 from snoflo.solver.state import state_from_arrays
 from snoflo.solver.summary import summarize, to_json
@@ -110,6 +111,28 @@ def test_block_momentum_balance():
         assert row["load_residual"] == pytest.approx(dv / (g * span), rel=1e-8, abs=1e-12)
 
 
+def _stopped_after(config: RunConfig, boundaries: int) -> Simulation:
+    """A simulation of config advanced through its first boundaries, as a worker leaves
+    one that stops there."""
+    sim = Simulation(config)
+    for boundary in sim.schedule[:boundaries]:
+        sim.advance_to(boundary.time)
+        if boundary.interval_end:
+            sim.close_interval()
+    return sim
+
+
+def _resumed(config: RunConfig, part: Simulation) -> Simulation:
+    """A new simulation from a copy of part's state and record, as a checkpoint restores."""
+    record = RunRecord(
+        intervals=list(part.record.intervals),
+        interval_start=part.record.interval_start,
+        start_energy=part.record.start_energy,
+        handover=part.record.handover,
+    )
+    return Simulation(config, part.state.copy(), record)
+
+
 def test_same_config_same_bits_and_resume():
     """Two runs of a config agree bit for bit, and so does one resumed from the state and
     record it had at an inner boundary (the calendar is rebuilt from the state there)."""
@@ -118,18 +141,7 @@ def test_same_config_same_bits_and_resume():
     whole.run()
     again = Simulation(config)
     again.run()
-    first = Simulation(config)
-    for boundary in first.schedule[:2]:
-        first.advance_to(boundary.time)
-        if boundary.interval_end:
-            first.close_interval()
-    state = first.state.copy()
-    record = RunRecord(
-        intervals=list(first.record.intervals),
-        interval_start=first.record.interval_start,
-        start_energy=first.record.start_energy,
-    )
-    resumed = Simulation(config, state, record)
+    resumed = _resumed(config, _stopped_after(config, 2))
     resumed.run()
     for other in (again, resumed):
         for name, a in whole.state.arrays().items():
@@ -272,19 +284,9 @@ def test_a_hand_over_is_kept_in_checkpoints_results_and_resumes_bit_for_bit(tmp_
     assert load_latest(tmp_path / "run").record.handover == summary["handover"]
     whole = Simulation(config)
     whole.run()
-    part = Simulation(config)
-    for boundary in part.schedule[:3]:
-        part.advance_to(boundary.time)
-        if boundary.interval_end:
-            part.close_interval()
+    part = _stopped_after(config, 3)
     assert part.record.handover is not None and part.state.guard is None
-    record = RunRecord(
-        intervals=list(part.record.intervals),
-        interval_start=part.record.interval_start,
-        start_energy=part.record.start_energy,
-        handover=part.record.handover,
-    )
-    resumed = Simulation(config, part.state.copy(), record)
+    resumed = _resumed(config, part)
     resumed.run()
     for name, a in whole.state.arrays().items():
         assert a.tobytes() == resumed.state.arrays()[name].tobytes(), name

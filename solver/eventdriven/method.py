@@ -10,7 +10,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import EVENT_WINDOW, TC_FRACTION, RunConfig
+from ..config import RunConfig
+from ..method_choice import EVENT_WINDOW, TC_FRACTION
 from ..params import Params
 from ..state import SolverState
 from ..workspace import Workspace
