@@ -67,8 +67,9 @@ def _collapse_message(code: int, value: float, at: str, config: RunConfig) -> st
     )
 
 
-def describe(code: int, info, config: RunConfig) -> SolverFailure:
-    """The failure for kernel status `code` with its records.INFO record `info`."""
+def describe(code: int, info, config: RunConfig, hard_disks: bool = False) -> SolverFailure:
+    """The failure for kernel status `code` with its records.INFO record `info`;
+    `hard_disks` when the event-driven method ran the failing call."""
     d = config.particles.diameter
     value, index, t = float(info["value"]), int(info["index"]), float(info["time"])
     at = f"at t = {t:.6g} s"
@@ -96,7 +97,7 @@ def describe(code: int, info, config: RunConfig) -> SolverFailure:
             f"overburden {config.drive.overburden:g} Pa cannot hold the flow at "
             f"{config.shear_speed:g} m/s (raise numerics.max_flow_depth if this is intended)"
         )
-        if config.starts_event_driven:
+        if hard_disks:
             msg += (
                 f"; with hard disks a rigid pile bounces the block up where soft disks take "
                 f"its landing over many contacts (load number {config.load_number:.3g}): "

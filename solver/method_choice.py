@@ -14,11 +14,12 @@ if TYPE_CHECKING:
 
 #: free disks the event-driven method takes: it predicts over the static all-pairs list
 MAX_EVENT_DRIVEN_DISKS = 1000
-#: numerics.method = "auto" starts event-driven below this load number (see load_number):
-#: on the thesis scene at 2 kPa (bench.methods) hard disks held in every run at 6000 and
-#: 10^4 d/s (load numbers 0.017 and 0.010) and threw the block off its pile in some runs at
-#: 5000 d/s (0.020); from 5 kPa at 5000 d/s, and below 5000 d/s at 2 kPa, they collapsed
-AUTO_LOAD_NUMBER = 0.018
+#: numerics.method = "auto" starts event-driven below this load number (see load_number).
+#: On the thesis scene at 2 kPa hard disks threw the block off its pile in 5 of 8 runs of 4 s
+#: at 6000 d/s (load number 0.017), 3 of 8 at 7000 (0.014) and 1 of 8 at 8000 (0.013), and in
+#: none of 8 runs of 10 s at 9000, 10^4 and 1.2 x 10^4 d/s (0.011, 0.010, 0.008); from 5 kPa at
+#: 5000 d/s, and below 5000 d/s at 2 kPa, they collapsed (bench.methods)
+AUTO_LOAD_NUMBER = 0.012
 #: collisions per window of the event-driven method's collapse guard
 EVENT_WINDOW = 2000
 #: the TC model's time as a fraction of the soft contact time t_c. Measured on the thesis

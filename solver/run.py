@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import records
-from .codes import COLLAPSE, FAIL_LIST_OVERFLOW, OK
+from .codes import COLLAPSE, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, OK
 from .config import RunConfig
 from .eventdriven.method import EventDriven
 from .failures import SolverFailure, describe, energy_failure
@@ -126,13 +126,20 @@ class Simulation:
     def advance_to(self, t_end: float, progress: ProgressFn | None = None) -> None:
         """Run the compiled loop until the clock reads t_end [s]; raise on failure."""
         info = records.record(records.INFO)
+        auto = self.config.numerics.method == "auto"
         while self.time < t_end and self.events is not None:
+            # a thrown block cannot go on from above the ceiling: auto goes back to here
+            start = self.state.copy() if auto else None
             code = self.events.advance(self.state, self.params, self.workspace, info, t_end,
                                        EVENTS_PER_CALL)  # fmt: skip
-            if code in COLLAPSE and self.config.numerics.method == "auto":
-                self._hand_over(describe(code, info[0], self.config))
+            if auto and code in COLLAPSE:
+                self._hand_over(describe(code, info[0], self.config, hard_disks=True))
+            elif auto and code == FAIL_FLEW_OFF and start is not None:
+                thrown = describe(code, info[0], self.config, hard_disks=True)
+                self.state = start
+                self._hand_over(thrown)
             elif code != OK:
-                raise describe(code, info[0], self.config)
+                raise describe(code, info[0], self.config, hard_disks=True)
             elif progress is not None and self.state.guard is not None:
                 progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
@@ -152,8 +159,12 @@ class Simulation:
                 progress(self.time, int(counters["steps"]), int(counters["jumps"]))
 
     def _hand_over(self, failure: SolverFailure) -> None:
-        """Continue with the soft method from the state the event-driven one stopped in."""
-        self.record.handover = {"time": self.time, "cause": failure.cause, "reason": str(failure)}
+        """Continue with the soft method from the current state: where the event-driven one
+        stopped, or, for a block it threw off, the start of the kernel call that did."""
+        reason = str(failure)
+        if failure.time > self.time:
+            reason += f"; went on with soft disks from t = {self.time:.6g} s, before the throw"
+        self.record.handover = {"time": self.time, "cause": failure.cause, "reason": reason}
         self.state = soft_state(self.state)
         self.events = None
         self.prime()

@@ -317,3 +317,33 @@ def test_a_block_bounced_off_its_pile_fails_naming_the_hard_disks():
         Simulation(config).run()
     assert failed.value.cause == "flew_off"
     assert "hard disks" in str(failed.value) and "load number 0.025" in str(failed.value)
+
+
+def test_auto_goes_back_before_a_thrown_block_and_on_with_soft_disks(monkeypatch):
+    """A block that hard disks throw past the ceiling cannot go on from there: auto goes
+    back to the boundary before the throw and on with soft disks, which hold it. Up to that
+    boundary the run is the event-driven one bit for bit; the record says when and why."""
+    hard = ed_config(speed=4000.0, seed=4, duration=0.4, intervals=4)
+    sim = Simulation(hard)
+    with pytest.raises(SolverFailure) as thrown:
+        sim.run()
+    assert thrown.value.cause == "flew_off"
+    back = max(b.time for b in sim.schedule if b.time < thrown.value.time)
+    assert back > 0.0  # the throw is not in the first kernel call: there is a way back
+    # the scene's load number (0.025) would start soft; start it hard to be thrown
+    monkeypatch.setattr("snoflo.solver.method_choice.AUTO_LOAD_NUMBER", 0.03)
+    auto = ed_config(speed=4000.0, seed=4, duration=0.4, intervals=4, method="auto")
+    assert auto.starts_event_driven
+    record = Simulation(auto).run()
+    assert record.handover is not None
+    assert record.handover["cause"] == "flew_off"
+    assert record.handover["time"] == back
+    assert "before the throw" in record.handover["reason"]
+    assert "hard disks" in record.handover["reason"]
+    before = [iv["measurements"] for iv in record.intervals if iv["measurements"]["t_end"] <= back]
+    assert before and json.dumps(before) == json.dumps(
+        [iv["measurements"] for iv in sim.record.intervals[: len(before)]]
+    )
+    after = [iv["measurements"] for iv in record.intervals if iv["measurements"]["t_start"] >= back]
+    assert len(before) + len(after) == 4
+    assert all(row["event_driven_fraction"] == 0.0 and row["steps"] > 0 for row in after)
