@@ -14,6 +14,7 @@ from snoflo.storage.summary import load_summary
 
 from ...jobs import RESUMABLE, JobStatus, config_from_row
 from ...registry import QueueFull
+from ..bodies import RunConfigBody
 from ..convert import admit, queue_full, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
 from ..schemas import ResumeRequest, RunCreated, RunPublic, RunsPublic
@@ -32,7 +33,7 @@ def _row(registry, run_id: str) -> dict:
     "", status_code=status.HTTP_201_CREATED, response_model=RunCreated, dependencies=Mutating
 )
 def submit_run(
-    config: RunConfig,
+    config: RunConfigBody,
     registry: RegistryDep,
     settings: SettingsDep,
     response: Response,

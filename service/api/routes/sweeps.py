@@ -13,9 +13,10 @@ from snoflo.solver.summary import to_json
 from ...registry import QueueFull
 from ...sweeps import expand, table_rows, to_csv, to_markdown, with_summaries
 from ...thesis import beside, matching_table
+from ..bodies import SweepBody
 from ..convert import admit, admit_cost, queue_full, run_public, total
 from ..deps import Mutating, RegistryDep, SettingsDep, SweepId
-from ..schemas import SweepCreate, SweepCreated, SweepPublic, SweepsPublic, SweepSummary
+from ..schemas import SweepCreated, SweepPublic, SweepsPublic, SweepSummary
 
 router = APIRouter(prefix="/sweeps", tags=["sweeps"])
 
@@ -30,7 +31,7 @@ def _sweep(registry, sweep_id: str):
 @router.post(
     "", status_code=status.HTTP_201_CREATED, response_model=SweepCreated, dependencies=Mutating
 )
-def submit_sweep(body: SweepCreate, registry: RegistryDep, settings: SettingsDep) -> SweepCreated:
+def submit_sweep(body: SweepBody, registry: RegistryDep, settings: SettingsDep) -> SweepCreated:
     """Expand `vary` over `base` and queue one run per combination."""
     n = 1
     for values in body.vary.values():
