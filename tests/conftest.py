@@ -1,8 +1,25 @@
-"""Shared fixtures: small configs of the thesis scene."""
+"""Shared fixtures: small configs of the thesis scene; the install replay started early."""
 
+import install_replay
 import pytest
 
 from snoflo.solver import RunConfig
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The replay's test last, so that the replay has the whole session to run beside."""
+    items.sort(key=lambda item: item.nodeid.endswith(install_replay.TEST_ID))
+
+
+def pytest_collection_finish(session):
+    """Start the replay of the image's install (ten minutes of one core) beside the other
+    tests, if its test is selected."""
+    if any(item.nodeid.endswith(install_replay.TEST_ID) for item in session.items):
+        install_replay.start()
+
+
+def pytest_sessionfinish(session):
+    install_replay.stop()
 
 
 def thesis(**sections) -> RunConfig:

@@ -5,7 +5,6 @@ script, the same pip command, the same warm-up — in a fresh virtual environmen
 """
 
 import json
-import os
 import re
 import shutil
 import socket
@@ -14,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+import install_replay
 import pytest
 
 from snoflo.service.cli import build_parser
@@ -89,24 +89,14 @@ def test_the_image_is_consistent_with_itself_and_the_repository():
 
 @pytest.mark.slow
 def test_install_steps_replayed_in_a_fresh_venv(tmp_path):
-    src = tmp_path / "src"
-    src.mkdir()
-    for item in ("pyproject.toml", "README.md", "solver", "storage", "service", "docker"):
-        path = ROOT / item  # what the Dockerfile copies, nothing else
-        (shutil.copytree if path.is_dir() else shutil.copy)(path, src / item)
-    cache = tmp_path / "numba-cache"
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PIP_DISABLE_PIP_VERSION_CHECK": "1"}
-    env.pop("PYTHONPATH", None)
-    venv = tmp_path / "venv"
-    done = subprocess.run(
-        ["sh", str(src / "docker/install.sh"), str(venv), str(src)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    assert "kernels ready" in done.stdout
+    """The image's install script (started beside the other tests by conftest.py) builds a
+    venv whose snoflo has every kernel cached, imports the service and passes the
+    HEALTHCHECK with the image's CMD."""
+    replay = install_replay.start()
+    status, out, err = replay.wait(timeout=1800)
+    assert status == 0, out[-2000:] + err[-2000:]
+    assert "kernels ready" in out
+    cache, venv, env = replay.cache, replay.venv, replay.env
     cached = [p.name for p in cache.rglob("*.nbi")]  # Numba's index files: <module>.<function>-...
     for kernel in (
         "kernel.advance-",
