@@ -18,8 +18,9 @@ LINE_EVERY_S = 10.0
 #: seconds between redraws on a terminal
 REDRAW_EVERY_S = 0.5
 #: wall time of compiling one run's kernels with nothing in Numba's cache (measured on two
-#: cores, `snoflo run` of the thesis scene with an empty NUMBA_CACHE_DIR: 46 s)
-COLD_COMPILE_S = 45
+#: cores, a run of the thesis scene with an empty NUMBA_CACHE_DIR: 132 s modern, 140 s
+#: faithful; 46 s before friction, partitions, the rheology and the event-driven method)
+COLD_COMPILE_S = 140
 
 
 class LineStream:
