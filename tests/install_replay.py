@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -40,8 +41,10 @@ class Replay:
         return self.process.returncode, out, err
 
     def remove(self) -> None:
+        """Kill the install if it still runs (its shell, pip, the warm-up: one process
+        group) and remove its folders."""
         if self.process.poll() is None:
-            self.process.kill()
+            os.killpg(self.process.pid, signal.SIGKILL)
             self.process.wait()
         shutil.rmtree(self.root, ignore_errors=True)
 
@@ -71,6 +74,7 @@ def start() -> Replay:
             stdout=out,
             stderr=err,
             cwd=root,
+            start_new_session=True,
         )
     _started = Replay(root, venv, cache, env, process)
     return _started
