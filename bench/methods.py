@@ -21,13 +21,13 @@ import json
 import math
 import os
 import platform
-import time
 from pathlib import Path
 
 from snoflo.solver import RunConfig
-from snoflo.solver.failures import SolverFailure
 from snoflo.solver.run import Simulation
 from snoflo.solver.summary import mean_and_error
+
+from .seeded import run_seed
 
 TABLE_1 = [(p, 5000.0) for p in (2000.0, 4905.0, 9810.0, 15000.0, 17167.0, 40000.0)]
 TABLE_2 = [(2000.0, v) for v in (500.0, 1000.0, 2000.0, 4000.0, 6000.0, 10000.0)]
@@ -47,16 +47,10 @@ def config(method: str, load: float, speed: float, seed: int, duration: float) -
 
 
 def _one_run(method: str, load: float, speed: float, seed: int, duration: float) -> tuple:
-    sim = Simulation(config(method, load, speed, seed, duration))
-    started = time.perf_counter()
-    outcome: dict = {"seed": seed, "status": "completed"}
-    try:
-        sim.run()
-    except SolverFailure as failure:
-        outcome.update(status="failed", cause=failure.cause, time=failure.time,
-                       error=str(failure))  # fmt: skip
-    outcome["wall_per_simulated_s"] = (time.perf_counter() - started) / max(sim.time, 1e-12)
-    return outcome, [iv["measurements"] for iv in sim.record.intervals[1:]]
+    run = run_seed(config(method, load, speed, seed, duration))
+    outcome = run.outcome(seed)
+    outcome["wall_per_simulated_s"] = run.wall_per_simulated_s
+    return outcome, run.measured
 
 
 def run_scene(load: float, speed: float, seeds: int, duration: float) -> list[dict]:

@@ -21,13 +21,13 @@ import argparse
 import json
 import os
 import platform
-import time
 from pathlib import Path
 
 from snoflo.solver import RunConfig
-from snoflo.solver.failures import SolverFailure
 from snoflo.solver.run import Simulation
 from snoflo.solver.summary import mean_and_error
+
+from .seeded import run_seed
 
 K_THESIS = 45000.0  #: the thesis's k_load [N/m]
 FACTORS = (1.0, 4.0, 16.0, 64.0)
@@ -58,14 +58,11 @@ def run_point(method: str, factor: float, speed: float, seeds: int, duration: fl
     rows: list = []
     walls, causes = [], []
     for seed in range(seeds):
-        sim = Simulation(config(method, factor, speed, seed, duration))
-        started = time.perf_counter()
-        try:
-            sim.run()
-        except SolverFailure as failure:
-            causes.append(failure.cause)
-        walls.append((time.perf_counter() - started) / max(sim.time, 1e-12))
-        rows.extend(iv["measurements"] for iv in sim.record.intervals[1:])
+        run = run_seed(config(method, factor, speed, seed, duration))
+        if run.failure is not None:
+            causes.append(run.failure.cause)
+        walls.append(run.wall_per_simulated_s)
+        rows.extend(run.measured)
     cfg = config(method, factor, speed, 0, duration)
     out = {
         "method": method,

@@ -19,9 +19,10 @@ import time
 from pathlib import Path
 
 from snoflo.solver import RunConfig
-from snoflo.solver.failures import SolverFailure
 from snoflo.solver.method_choice import AUTO_LOAD_NUMBER
 from snoflo.solver.run import Simulation
+
+from .seeded import run_seed
 
 LOAD = 2000.0
 #: (shear speed [d/s], simulated seconds a run)
@@ -44,13 +45,9 @@ def run_speed(speed: float, duration: float, seeds: int) -> dict:
     runs = []
     started = time.perf_counter()
     for seed in range(seeds):
-        sim = Simulation(config(speed, seed, duration))
-        outcome: dict = {"seed": seed, "status": "completed"}
-        try:
-            sim.run()
-        except SolverFailure as failure:
-            outcome.update(status="failed", cause=failure.cause, time=failure.time)
-        outcome["simulated_s"] = sim.time
+        run = run_seed(config(speed, seed, duration))
+        outcome = run.outcome(seed, with_error=False)
+        outcome["simulated_s"] = run.simulated_s
         runs.append(outcome)
     simulated = sum(r["simulated_s"] for r in runs)
     thrown = sum(r.get("cause") == "flew_off" for r in runs)
