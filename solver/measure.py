@@ -9,6 +9,7 @@ import numpy as np
 
 from .forces import stored_elastic_energy
 from .grains import INERTIA_FACTOR
+from .outputs import KERNEL_VERSION
 from .params import Params
 
 
@@ -86,6 +87,7 @@ def interval_measurements(
         "max_overlap_d": float(s["max_overlap"]) / prm.d,
         "steps": int(s["steps"]),
         "jumps": int(s["jumps"]),
+        "kernel_version": KERNEL_VERSION,
     }
 
 

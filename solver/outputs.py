@@ -13,7 +13,8 @@ TABLE_COLUMNS = (
 )
 #: the scalar measurements of one interval: the table's, the collisions (per free disk per
 #: second, and the collapse guard's share), the load's self-check, the share of the interval
-#: the event-driven method computed, then the energy balance and counts
+#: the event-driven method computed, then the energy balance, the counts and the version of
+#: the kernels that computed the interval (KERNEL_VERSION)
 MEASUREMENTS = TABLE_COLUMNS + (
     "collision_frequency",
     "elastic_collision_fraction",
@@ -27,7 +28,12 @@ MEASUREMENTS = TABLE_COLUMNS + (
     "max_overlap_d",
     "steps",
     "jumps",
+    "kernel_version",
 )
+#: the kernels' version, recorded in every interval row: raised by every change that alters
+#: the bits some config computes, so that a run resumed across such a change shows which
+#: version computed each interval (rows that lack it were computed by version 1)
+KERNEL_VERSION = 1
 #: the y-profiles of one interval, each (bins,)
 PROFILES = ("solid_fraction", "mean_vx", "granular_temperature")
 #: with run.rheology, the central layer's scalars (solver.rheology), after MEASUREMENTS

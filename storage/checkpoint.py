@@ -150,6 +150,7 @@ def _read(path: Path) -> Checkpoint:
     rec = json.loads(attrs.pop("record"))
     intervals = []
     for k, row in enumerate(rec["rows"]):
+        row.setdefault("kernel_version", 1)  # computed before the version was recorded
         prof = {"y_d": profiles["y_d"], **{n: profiles[n][k] for n in profiles if n != "y_d"}}
         intervals.append({"measurements": row, "profiles": prof})
     record = RunRecord(

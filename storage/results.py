@@ -36,7 +36,7 @@ from .atomic import atomic_path, fsync_path
 
 RESULTS_NAME = "results.h5"
 INTERVAL_COLUMNS = ("t_start", "t_end", *MEASUREMENTS)
-INTEGER_COLUMNS = ("steps", "jumps")
+INTEGER_COLUMNS = ("steps", "jumps", "kernel_version")
 LAYOUT = "preallocated-1"
 
 
@@ -146,6 +146,8 @@ class ResultsFile:
                     and a.get("status") == "running"
                     and a.get("config_hash") == meta["config_hash"]
                     and int(a["intervals_capacity"]) == self.capacity
+                    # a file of an older version lacks the columns added since
+                    and set(f["intervals"]) == set(_columns(meta)[0])
                 )
         except (OSError, KeyError):  # damaged or foreign: made anew from the checkpoint
             return False
@@ -202,7 +204,12 @@ def read_results(run_dir: Path) -> dict:
                 meta[key] = json.loads(meta[key])
         held = set(f["intervals"])
         order = ("t_start", "t_end", *measurement_names("inertial_number" in held))
-        cols = {c: f["intervals"][c][:n] for c in order if c in held}
+        cols = {}
+        for c in order:
+            if c in held:
+                cols[c] = f["intervals"][c][:n]
+            elif c == "kernel_version":  # a file of the kernels before the version was kept
+                cols[c] = np.ones(n, dtype=np.int64)
         intervals = [
             {c: (int(v[k]) if c in INTEGER_COLUMNS else float(v[k])) for c, v in cols.items()}
             for k in range(n)

@@ -20,7 +20,7 @@ Y_D = (np.arange(BINS) + 0.5) * 0.25
 def row(k: int) -> dict:
     """A recognisable interval row: every value a function of k."""
     out = {c: float(k) + j / 100 for j, c in enumerate(INTERVAL_COLUMNS)}
-    out["steps"], out["jumps"] = 1000 * k, k
+    out["steps"], out["jumps"], out["kernel_version"] = 1000 * k, k, 1 + k % 3  # the integers
     return out
 
 

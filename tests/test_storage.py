@@ -17,6 +17,7 @@ import pytest
 from conftest import thesis
 
 from snoflo.solver import Simulation
+from snoflo.solver.outputs import KERNEL_VERSION
 from snoflo.solver.state import SolverState
 from snoflo.storage import atomic as atomic_module
 from snoflo.storage import checkpoint as ckpt_module
@@ -50,17 +51,22 @@ ADDED_SINCE_0_1 = (
 )
 
 
-def assert_same_run(a, b, added=()):
+def assert_same_run(a, b, added=(), computed_by=None):
     """Every measurement, profile, snapshot and final state array equal, bit for bit; of
     the measurements `added` since a's first rows were computed, the rows a lacks them in
-    are passed over (the rows computed since must have them)."""
+    are passed over (the rows computed since must have them). `computed_by`: the kernel
+    versions a's rows record, where older kernels of the same bits began it (b's rows are
+    all of this version)."""
     ra, rb = read_results(a), read_results(b)
     assert ra["meta"]["status"] == rb["meta"]["status"] == "completed"
     assert len(ra["intervals"]) == len(rb["intervals"])
+    if computed_by is not None:
+        assert [row["kernel_version"] for row in ra["intervals"]] == computed_by
+        assert {row["kernel_version"] for row in rb["intervals"]} == {KERNEL_VERSION}
     for x, y in zip(ra["intervals"], rb["intervals"], strict=True):
         assert x.keys() == y.keys()
         for key in x:  # bit for bit; an undefined value (NaN) in both counts as equal
-            if key in added and np.isnan(x[key]):
+            if key in added and np.isnan(x[key]) or key == "kernel_version" and computed_by:
                 continue
             assert np.array_equal(x[key], y[key], equal_nan=True), key
     for key in added:  # the last interval was computed by this version
@@ -252,15 +258,33 @@ def test_a_run_directory_of_0_1_extends_bit_for_bit(name, tmp_path):
     shutil.copytree(FIXTURES / name, old)
     with h5py.File(checkpoint_paths(old)[0][1]) as f:
         assert json.loads(f.attrs["meta"])["format"] == "snoflo-checkpoint-1"
+    begun = len(read_results(old)["intervals"])
     resume_directory(old, duration=0.4)
     config = read_config(old)
     assert config.run.duration == 0.4
     run_to_directory(config, ref)
-    assert_same_run(old, ref, added=ADDED_SINCE_0_1)
+    # the soft kernels of 0.1 and of this version compute the same bits: only the rows'
+    # record of the version differs
+    versions = [1] * begun + [KERNEL_VERSION] * (4 - begun)
+    assert_same_run(old, ref, added=ADDED_SINCE_0_1, computed_by=versions)
     assert (
         json.loads(h5py.File(checkpoint_paths(old)[0][1]).attrs["meta"])["format"]
         == ckpt_module.FORMAT
     )
+
+
+def test_a_results_file_without_a_column_of_this_version_is_made_anew(tmp_path):
+    """A running results file of an older version lacks the columns added since (here the
+    kernels' version): a resume writes the file anew from the checkpoint, with them."""
+    run_dir = tmp_path / "run"
+    run_to_directory(config(duration=0.2), run_dir)
+    with h5py.File(run_dir / "results.h5", "r+") as f:
+        del f["intervals/kernel_version"]
+        f.attrs["status"] = "running"
+    assert [row["kernel_version"] for row in read_results(run_dir)["intervals"]] == [1, 1]
+    resume_directory(run_dir)  # the same config: only the file's columns keep it from reuse
+    with h5py.File(run_dir / "results.h5") as f:
+        assert list(f["intervals/kernel_version"][()]) == [KERNEL_VERSION] * 2
 
 
 def test_a_directory_refuses_a_second_run_and_another_config(reference, tmp_path):
