@@ -33,7 +33,7 @@ MEASUREMENTS = TABLE_COLUMNS + (
 #: the kernels' version, recorded in every interval row: raised by every change that alters
 #: the bits some config computes, so that a run resumed across such a change shows which
 #: version computed each interval (rows that lack it were computed by version 1)
-KERNEL_VERSION = 1
+KERNEL_VERSION = 2
 #: the y-profiles of one interval, each (bins,)
 PROFILES = ("solid_fraction", "mean_vx", "granular_temperature")
 #: with run.rheology, the central layer's scalars (solver.rheology), after MEASUREMENTS

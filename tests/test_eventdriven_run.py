@@ -312,7 +312,7 @@ def test_heap_and_scanned_calendars_run_the_same_events():
 def test_a_block_bounced_off_its_pile_fails_naming_the_hard_disks():
     """At 2 kPa and 4000 d/s (load number 0.025) a rigid pile throws the block up past
     the ceiling: the run fails as a soft one would, and the message says why hard disks do."""
-    config = ed_config(speed=4000.0, seed=0, duration=0.25, intervals=1)
+    config = ed_config(speed=4000.0, seed=6, duration=0.25, intervals=1)
     with pytest.raises(SolverFailure) as failed:
         Simulation(config).run()
     assert failed.value.cause == "flew_off"
@@ -323,7 +323,7 @@ def test_auto_goes_back_before_a_thrown_block_and_on_with_soft_disks(monkeypatch
     """A block that hard disks throw past the ceiling cannot go on from there: auto goes
     back to the boundary before the throw and on with soft disks, which hold it. Up to that
     boundary the run is the event-driven one bit for bit; the record says when and why."""
-    hard = ed_config(speed=4000.0, seed=4, duration=0.4, intervals=4)
+    hard = ed_config(speed=4000.0, seed=20, duration=0.4, intervals=4)
     sim = Simulation(hard)
     with pytest.raises(SolverFailure) as thrown:
         sim.run()
@@ -332,7 +332,7 @@ def test_auto_goes_back_before_a_thrown_block_and_on_with_soft_disks(monkeypatch
     assert back > 0.0  # the throw is not in the first kernel call: there is a way back
     # the scene's load number (0.025) would start soft; start it hard to be thrown
     monkeypatch.setattr("snoflo.solver.method_choice.AUTO_LOAD_NUMBER", 0.03)
-    auto = ed_config(speed=4000.0, seed=4, duration=0.4, intervals=4, method="auto")
+    auto = ed_config(speed=4000.0, seed=20, duration=0.4, intervals=4, method="auto")
     assert auto.starts_event_driven
     record = Simulation(auto).run()
     assert record.handover is not None

@@ -30,9 +30,11 @@ from .pairs import pair_contact_time
 
 #: the prediction horizon: the time in which the fastest relative motion in x crosses this
 #: many periods (a pair tries the images within its own reach, so this sets only how far
-#: ahead predictions look: longer, fewer re-predictions of every pair; shorter, more pairs
-#: passed over at once)
-HORIZON_PERIODS = 3.0
+#: ahead predictions look: longer, fewer re-predictions of every pair; shorter, fewer images
+#: tried and more pairs passed over at once). Measured on the thesis scene at 2 kPa and
+#: 6000-10^4 d/s: 1.5 took 9-12 % less time per collision than 3 (kernel version 1), and
+#: 0.75, 1, 2 and 6 were no faster than 1.5 (docs/validation.md section 7)
+HORIZON_PERIODS = 1.5
 
 
 @inlined
