@@ -66,7 +66,7 @@ def assert_same_run(a, b, added=(), computed_by=None):
     for x, y in zip(ra["intervals"], rb["intervals"], strict=True):
         assert x.keys() == y.keys()
         for key in x:  # bit for bit; an undefined value (NaN) in both counts as equal
-            if key in added and np.isnan(x[key]) or key == "kernel_version" and computed_by:
+            if (key in added and np.isnan(x[key])) or (key == "kernel_version" and computed_by):
                 continue
             assert np.array_equal(x[key], y[key], equal_nan=True), key
     for key in added:  # the last interval was computed by this version
