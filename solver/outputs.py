@@ -34,6 +34,8 @@ MEASUREMENTS = TABLE_COLUMNS + (
 #: the bits some config computes, so that a run resumed across such a change shows which
 #: version computed each interval (rows that lack it were computed by version 1)
 KERNEL_VERSION = 2
+#: the version of the rows computed before the version was recorded
+UNRECORDED_KERNEL_VERSION = 1
 #: the y-profiles of one interval, each (bins,)
 PROFILES = ("solid_fraction", "mean_vx", "granular_temperature")
 #: with run.rheology, the central layer's scalars (solver.rheology), after MEASUREMENTS

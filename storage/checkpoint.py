@@ -26,6 +26,7 @@ from typing import NamedTuple
 import h5py
 import numpy as np
 
+from snoflo.solver.outputs import UNRECORDED_KERNEL_VERSION
 from snoflo.solver.run import RunRecord
 from snoflo.solver.state import SolverState, state_from_arrays
 
@@ -150,7 +151,7 @@ def _read(path: Path) -> Checkpoint:
     rec = json.loads(attrs.pop("record"))
     intervals = []
     for k, row in enumerate(rec["rows"]):
-        row.setdefault("kernel_version", 1)  # computed before the version was recorded
+        row.setdefault("kernel_version", UNRECORDED_KERNEL_VERSION)
         prof = {"y_d": profiles["y_d"], **{n: profiles[n][k] for n in profiles if n != "y_d"}}
         intervals.append({"measurements": row, "profiles": prof})
     record = RunRecord(

@@ -30,7 +30,12 @@ import h5py
 import numpy as np
 
 from snoflo.solver.config import RunConfig
-from snoflo.solver.outputs import MEASUREMENTS, measurement_names, profile_names
+from snoflo.solver.outputs import (
+    MEASUREMENTS,
+    UNRECORDED_KERNEL_VERSION,
+    measurement_names,
+    profile_names,
+)
 
 from .atomic import atomic_path, fsync_path
 
@@ -78,14 +83,21 @@ def _write_rows(f: h5py.File, start: int, rows: list[dict], profiles: list[dict]
 
 
 def _create(
-    path: Path, meta: dict, capacity: int, y_d: np.ndarray, rows: list[dict], profiles: list[dict]
+    path: Path,
+    meta: dict,
+    datasets: tuple[tuple[str, ...], tuple[str, ...]],
+    capacity: int,
+    y_d: np.ndarray,
+    rows: list[dict],
+    profiles: list[dict],
 ) -> None:
+    """A results file of `meta`'s run holding `rows`; `datasets` is _columns(meta)."""
+    columns, profile_list = datasets
     with h5py.File(path, "w") as f:
         _set_meta(f, meta)
         f.attrs["layout"] = LAYOUT
         f.attrs["intervals_capacity"] = np.int64(capacity)
         f.attrs["committed_intervals"] = np.int64(0)
-        columns, profile_list = _columns(meta)
         g = f.create_group("intervals")
         for col in columns:
             if col in INTEGER_COLUMNS:
@@ -121,9 +133,10 @@ class ResultsFile:
         self.path = Path(run_dir) / RESULTS_NAME
         self.capacity = capacity
         self.committed = len(rows)
-        if not self._reusable(meta):
+        datasets = _columns(meta)
+        if not self._reusable(meta, datasets[0]):
             with atomic_path(self.path) as tmp:
-                _create(tmp, meta, capacity, y_d, rows, profiles)
+                _create(tmp, meta, datasets, capacity, y_d, rows, profiles)
             return
         with h5py.File(self.path, "r+", locking=False) as f:
             held = int(f.attrs["committed_intervals"])
@@ -135,7 +148,7 @@ class ResultsFile:
             f.flush()
         fsync_path(self.path)
 
-    def _reusable(self, meta: dict) -> bool:
+    def _reusable(self, meta: dict, columns: tuple[str, ...]) -> bool:
         if not self.path.exists() or meta["status"] != "running":
             return False
         try:
@@ -147,7 +160,7 @@ class ResultsFile:
                     and a.get("config_hash") == meta["config_hash"]
                     and int(a["intervals_capacity"]) == self.capacity
                     # a file of an older version lacks the columns added since
-                    and set(f["intervals"]) == set(_columns(meta)[0])
+                    and set(f["intervals"]) == set(columns)
                 )
         except (OSError, KeyError):  # damaged or foreign: made anew from the checkpoint
             return False
@@ -209,7 +222,7 @@ def read_results(run_dir: Path) -> dict:
             if c in held:
                 cols[c] = f["intervals"][c][:n]
             elif c == "kernel_version":  # a file of the kernels before the version was kept
-                cols[c] = np.ones(n, dtype=np.int64)
+                cols[c] = np.full(n, UNRECORDED_KERNEL_VERSION, dtype=np.int64)
         intervals = [
             {c: (int(v[k]) if c in INTEGER_COLUMNS else float(v[k])) for c, v in cols.items()}
             for k in range(n)
