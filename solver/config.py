@@ -349,7 +349,7 @@ class RunConfig(Section):
     @property
     def search(self) -> str:
         """The neighbour search this scene uses: 'all_pairs' or 'cell_list'."""
-        if self.starts_event_driven:
+        if self.starts_event_driven and not method_choice.uses_cells(self):
             return "all_pairs"  # the event-driven method's list, kept after a hand-over
         if self.numerics.neighbour_search != "auto":
             return self.numerics.neighbour_search

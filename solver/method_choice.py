@@ -12,7 +12,14 @@ from .sections import DEFAULT_MAX_COLLISION_RATE, DEFAULT_MAX_ELASTIC_FRACTION
 if TYPE_CHECKING:
     from .config import RunConfig
 
-#: free disks the event-driven method takes: it predicts over the static all-pairs list
+#: scene width [d] from which the event-driven method predicts in cells, one event per disk
+#: (solver.eventdriven.cell_loop), rather than over the static all-pairs list: the cells
+#: need five columns at least a diameter wide, so that a disk's reach across the period's
+#: seam has one image only. Measured at 2 kPa, 10^4 d/s: 1.3 against 2.6 us a collision
+#: with 24 disks, 1.1 against 7.5 with 96 (the all-pairs loop flies every disk at every
+#: event). The thesis scene (W = 4) stays on the all-pairs loop.
+MIN_CELL_COLUMNS = 5
+#: free disks the event-driven method takes over its all-pairs list (narrow scenes)
 MAX_EVENT_DRIVEN_DISKS = 1000
 #: numerics.method = "auto" starts event-driven below this load number (see load_number).
 #: On the thesis scene at 2 kPa hard disks threw the block off its pile in 5 of 8 runs of 4 s
@@ -60,6 +67,12 @@ def collapse_limits(config: RunConfig) -> tuple[float, float]:
     )
 
 
+def uses_cells(config: RunConfig) -> bool:
+    """Whether the event-driven method predicts in cells: in scenes at least
+    MIN_CELL_COLUMNS diameters wide."""
+    return config.scene.width >= MIN_CELL_COLUMNS
+
+
 def check_event_driven(config: RunConfig) -> None:
     """Refuse, with ValueError, what the event-driven method does not model: friction,
     disks of several sizes, contact stresses, and more than MAX_EVENT_DRIVEN_DISKS disks
@@ -80,10 +93,11 @@ def check_event_driven(config: RunConfig) -> None:
             f"{method}: run.rheology needs contact stresses, which instantaneous "
             "collisions do not have; use numerics.method = 'soft'"
         )
-    if config.numerics.neighbour_search == "cell_list":
+    if config.numerics.neighbour_search == "cell_list" and not uses_cells(config):
         raise ValueError(
-            f"{method} predicts collisions over the all-pairs list: numerics."
-            "neighbour_search = 'cell_list' is for the soft method"
+            f"{method} predicts collisions over the all-pairs list in scenes narrower than "
+            f"{MIN_CELL_COLUMNS} d: numerics.neighbour_search = 'cell_list' is for the soft "
+            "method there"
         )
     spacing = 1.0 + 2.0 * config.scene.jitter
     if starts_event_driven(config) and config.scene.cols * spacing > config.scene.width:
@@ -92,11 +106,12 @@ def check_event_driven(config: RunConfig) -> None:
             f"scene.cols = {config.scene.cols} of them do not fit in scene.width = "
             f"{config.scene.width}"
         )
-    if config.numerics.partitions not in (None, 1):
+    if config.numerics.partitions not in (None, 1) and not uses_cells(config):
         raise ValueError(f"{method} runs on one part: numerics.partitions must be 1")
-    if config.n_free > MAX_EVENT_DRIVEN_DISKS:
+    if config.n_free > MAX_EVENT_DRIVEN_DISKS and not uses_cells(config):
         raise ValueError(
-            f"{method} takes at most {MAX_EVENT_DRIVEN_DISKS} free disks (its collisions are "
-            f"predicted over all {config.n_free * (config.n_free - 1) // 2} pairs): use "
-            "numerics.method = 'soft'"
+            f"{method} takes at most {MAX_EVENT_DRIVEN_DISKS} free disks in a scene narrower "
+            f"than {MIN_CELL_COLUMNS} d (its collisions are predicted over all "
+            f"{config.n_free * (config.n_free - 1) // 2} pairs there): widen scene.width or "
+            "use numerics.method = 'soft'"
         )

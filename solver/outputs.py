@@ -32,8 +32,10 @@ MEASUREMENTS = TABLE_COLUMNS + (
 )
 #: the kernels' version, recorded in every interval row: raised by every change that alters
 #: the bits some config computes, so that a run resumed across such a change shows which
-#: version computed each interval (rows that lack it were computed by version 1)
-KERNEL_VERSION = 2
+#: version computed each interval (rows that lack it were computed by version 1). Version 2:
+#: the event-driven method's prediction horizon; 3: event-driven scenes from five diameters
+#: wide predict in cells (solver.eventdriven.cell_loop)
+KERNEL_VERSION = 3
 #: the version of the rows computed before the version was recorded
 UNRECORDED_KERNEL_VERSION = 1
 #: the y-profiles of one interval, each (bins,)

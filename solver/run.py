@@ -29,13 +29,18 @@ from .workspace import make_workspace
 
 #: steps and jumps per kernel call: progress is reported between calls
 EVENTS_PER_CALL = 500_000
+#: the event-driven method's collisions per call are at least this many per free disk: a
+#: call in cells starts by predicting every disk's next event, which a call should outlast
+COLLISIONS_PER_DISK_PER_CALL = 10
+#: pair-list entries an empty list grows by (hard disks in cells handing over to soft ones)
+MIN_LIST_GROWTH = 1024
 
 ProgressFn = Callable[[float, int, int], None]
 
 
 def _grown(state: SolverState) -> SolverState:
-    """The same state with twice the pair-list capacity."""
-    extra = len(state.pair_i)
+    """The same state with twice the pair-list capacity (an empty list: MIN_LIST_GROWTH)."""
+    extra = max(len(state.pair_i), MIN_LIST_GROWTH)
 
     def pad(a: np.ndarray) -> np.ndarray:
         return np.concatenate([a, np.zeros((extra,) + a.shape[1:], dtype=a.dtype)])
@@ -127,11 +132,12 @@ class Simulation:
         """Run the compiled loop until the clock reads t_end [s]; raise on failure."""
         info = records.record(records.INFO)
         auto = self.config.numerics.method == "auto"
+        collisions = max(EVENTS_PER_CALL, COLLISIONS_PER_DISK_PER_CALL * self.config.n_free)
         while self.time < t_end and self.events is not None:
             # a thrown block cannot go on from above the ceiling: auto goes back to here
             start = self.state.copy() if auto else None
             code = self.events.advance(self.state, self.params, self.workspace, info, t_end,
-                                       EVENTS_PER_CALL)  # fmt: skip
+                                       collisions)  # fmt: skip
             if auto and code in COLLAPSE:
                 self._hand_over(describe(code, info[0], self.config, hard_disks=True))
             elif auto and code == FAIL_FLEW_OFF and start is not None:

@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import method_choice
 from . import records as rec
 from .config import RunConfig
 
@@ -161,7 +162,9 @@ def initial_state(config: RunConfig) -> SolverState:
         pair_i, pair_j = all_pairs(n, w)
         n_pairs = len(pair_i)
     else:
-        capacity = LIST_SLOTS_PER_DISK * n + 4 * w + 64
+        # hard disks in cells list no pairs: a hand-over to soft ones grows the list
+        cells = config.starts_event_driven and method_choice.uses_cells(config)
+        capacity = 0 if cells else LIST_SLOTS_PER_DISK * n + 4 * w + 64
         pair_i = np.zeros(capacity, dtype=PAIR_DTYPE)
         pair_j = np.zeros(capacity, dtype=PAIR_DTYPE)
         n_pairs = 0

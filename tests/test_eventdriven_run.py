@@ -236,7 +236,7 @@ def test_both_methods_count_collisions_alike():
         ({"run": {"rheology": True}}, "run.rheology"),
         ({"numerics": {"neighbour_search": "cell_list"}}, "cell_list"),
         ({"numerics": {"partitions": 2}}, "partitions"),
-        ({"scene": {"rows": 40, "cols": 30, "width": 30}}, "at most 1000 free disks"),
+        ({"scene": {"rows": 350, "cols": 3, "width": 4}}, "at most 1000 free disks"),
     ],
 )
 def test_event_driven_refuses_what_it_does_not_model(extra, needle):

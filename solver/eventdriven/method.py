@@ -11,10 +11,11 @@ from typing import NamedTuple
 import numpy as np
 
 from ..config import RunConfig
-from ..method_choice import EVENT_WINDOW, TC_FRACTION
+from ..method_choice import EVENT_WINDOW, TC_FRACTION, uses_cells
 from ..params import Params
 from ..state import SolverState
 from ..workspace import Workspace
+from .cell_loop import advance_cell_events
 from .loop import advance_events
 
 #: most pairs whose calendar is scanned rather than kept in a heap
@@ -46,6 +47,72 @@ class Calendar(NamedTuple):
     wall_pairs: np.ndarray  #: (N,) int64 pair of disk i and floor disk 0; its W - 1 other
     #: floor pairs follow, then its W pairs with the block's row
     scan: bool  #: find the first event by a scan of `time` (no heap kept)
+
+
+class CellGrid(NamedTuple):
+    """The cells of a large scene (solver.eventdriven.cells): `ncx` x `ncy` cells of
+    `cw` x `ch` [m], each a linked list of its disks. Shapes: N free disks, C cells."""
+
+    head: np.ndarray  #: (C,) int64 first disk of each cell, -1 if none
+    after: np.ndarray  #: (N,) int64 next disk of the same cell, -1 at the end
+    before: np.ndarray  #: (N,) int64 previous disk of the same cell, -1 at the head
+    cell_x: np.ndarray  #: (N,) int64 column of each disk's cell
+    cell_y: np.ndarray  #: (N,) int64 row of each disk's cell
+    ncx: int  #: columns [-]
+    ncy: int  #: rows [-]
+    cw: float  #: column width [m], at least d
+    ch: float  #: row height [m], at least d
+
+
+class DiskCalendar(NamedTuple):
+    """One next event per free disk, in a heap (solver.eventdriven.cell_loop), and the
+    disks' own clocks. Shape: N free disks."""
+
+    time: np.ndarray  #: (N,) time of each disk's next event [s] (inf: none in the call)
+    heap: np.ndarray  #: (N,) int64 disk at each heap slot
+    slot: np.ndarray  #: (N,) int64 heap slot of each disk
+    kind: np.ndarray  #: (N,) int64 kind of the event (cell_loop.CROSSING, WITH_DISK, ...)
+    partner: np.ndarray  #: (N,) int64 partner disk, wall disk or crossing direction
+    stamp: np.ndarray  #: (N,) int64 the partner's collisions when it was predicted
+    hits: np.ndarray  #: (N,) int64 collisions of each disk in this call
+    t_disk: np.ndarray  #: (N,) time at which the state holds each disk [s]
+    block_t: np.ndarray  #: (1,) time at which the state holds the block [s]
+    block_hits: np.ndarray  #: (1,) int64 collisions of the block in this call
+
+
+def cell_grid(config: RunConfig, params: Params) -> CellGrid:
+    """The cells of `config`'s scene: the narrowest at least a diameter on each side, over
+    the period in x and from the floor row's centres to the ceiling in y."""
+    n = config.n_free
+    ncx = int(params.period / params.d)
+    ncy = max(int(params.y_ceiling / params.d), 1)
+    return CellGrid(
+        head=np.full(ncx * ncy, -1, dtype=np.int64),
+        after=np.full(n, -1, dtype=np.int64),
+        before=np.full(n, -1, dtype=np.int64),
+        cell_x=np.zeros(n, dtype=np.int64),
+        cell_y=np.zeros(n, dtype=np.int64),
+        ncx=ncx,
+        ncy=ncy,
+        cw=params.period / ncx,
+        ch=params.y_ceiling / ncy,
+    )
+
+
+def disk_calendar(n: int) -> DiskCalendar:
+    """An empty calendar for n free disks (filled at the start of every call)."""
+    return DiskCalendar(
+        time=np.full(n, np.inf),
+        heap=np.arange(n, dtype=np.int64),
+        slot=np.arange(n, dtype=np.int64),
+        kind=np.full(n, -1, dtype=np.int64),
+        partner=np.zeros(n, dtype=np.int64),
+        stamp=np.zeros(n, dtype=np.int64),
+        hits=np.zeros(n, dtype=np.int64),
+        t_disk=np.zeros(n),
+        block_t=np.zeros(1),
+        block_hits=np.zeros(1, dtype=np.int64),
+    )
 
 
 def event_params(config: RunConfig) -> EventParams:
@@ -95,11 +162,19 @@ def make_calendar(state: SolverState, n_wall: int, scan: bool | None = None) -> 
 
 
 class EventDriven:
-    """The event-driven method of one run."""
+    """The event-driven method of one run: over the all-pairs list, or in cells for large
+    scenes (solver.method_choice.uses_cells)."""
 
     def __init__(self, config: RunConfig, state: SolverState, params: Params):
         self.params = event_params(config)
-        self.calendar = make_calendar(state, params.n_wall)
+        self.calendar: Calendar | None = None
+        self.grid: CellGrid | None = None
+        self.disks: DiskCalendar | None = None
+        if uses_cells(config):
+            self.grid = cell_grid(config, params)
+            self.disks = disk_calendar(config.n_free)
+        else:
+            self.calendar = make_calendar(state, params.n_wall)
 
     def advance(
         self,
@@ -111,5 +186,8 @@ class EventDriven:
         max_events: int,
     ) -> int:
         """Events of `state` up to t_end [s] or max_events collisions; a status code."""
+        if self.calendar is None:
+            return advance_cell_events(state, params, self.params, self.disks, self.grid, info,
+                                       t_end, max_events)  # fmt: skip
         return advance_events(state, params, self.params, self.calendar, workspace, info,
                               t_end, max_events)  # fmt: skip
