@@ -58,8 +58,9 @@ def warm_up() -> float:
                     )
                 )
             collide(45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0, integrator, law)
-    # the event-driven loop, with a scanned calendar and with a heap (more than 256 pairs)
-    for scene in ({}, {"rows": 4, "cols": 8, "width": 8}):
+    # the event-driven loops: over all pairs with a scanned calendar and with a heap (more
+    # than 256 pairs), and in cells (five diameters wide and more)
+    for scene in ({}, {"rows": 8, "cols": 3, "width": 4}, {"rows": 4, "cols": 8, "width": 8}):
         numerics = {"method": "event_driven"}
         run = {"duration": 2e-4, "interval": 1e-4}
         run_config(RunConfig.model_validate({"scene": scene, "numerics": numerics, "run": run}))
