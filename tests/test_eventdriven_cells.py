@@ -11,12 +11,15 @@ import math
 import numpy as np
 import pytest
 from test_eventdriven_run import _resumed, _stopped_after, smallest_gap
+from test_storage import assert_same_run
 
 from snoflo.solver import method_choice
 from snoflo.solver.config import RunConfig
 from snoflo.solver.eventdriven.cells import DOWN, LEFT, RIGHT, UP, crossing
 from snoflo.solver.failures import SolverFailure
 from snoflo.solver.run import Simulation
+from snoflo.storage import atomic as atomic_module
+from snoflo.storage.runner import resume_directory, run_to_directory
 
 
 def wide_config(
@@ -211,3 +214,31 @@ def test_hard_disks_in_cells_list_no_pairs_and_hand_over_to_soft_ones():
         row = iv["measurements"]
         if row["t_start"] >= record.handover["time"]:
             assert row["steps"] > 0 and math.isfinite(row["contact_time_fraction"])
+
+
+def test_a_run_in_cells_killed_in_a_checkpoint_write_resumes_to_the_same_bits(
+    tmp_path, monkeypatch
+):
+    """Through the run directory: killed while writing its third checkpoint, a run in cells
+    resumes from the second (its empty pair list and all, read back from HDF5) and ends as
+    the uninterrupted run does."""
+    data = wide_config(duration=0.01, intervals=2).model_dump(mode="json")
+    data["run"]["checkpoint_every"] = 0.002
+    config = RunConfig.model_validate(data)
+    calls = {"n": 0}
+    real_replace = atomic_module.os.replace
+
+    def dying_replace(src, dst):
+        if "ckpt-" in str(dst):
+            calls["n"] += 1
+            if calls["n"] == 3:
+                raise KeyboardInterrupt("killed between fsync and rename")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(atomic_module.os, "replace", dying_replace)
+    with pytest.raises(KeyboardInterrupt):
+        run_to_directory(config, tmp_path / "killed")
+    monkeypatch.setattr(atomic_module.os, "replace", real_replace)
+    resume_directory(tmp_path / "killed")
+    run_to_directory(config, tmp_path / "whole")
+    assert_same_run(tmp_path / "killed", tmp_path / "whole")

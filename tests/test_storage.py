@@ -79,7 +79,10 @@ def assert_same_run(a, b, added=(), computed_by=None):
         y = getattr(sb, name)
         if name.startswith("pair_") and x is not None and y is not None:
             x, y = x[:live], y[:live]
-        np.testing.assert_array_equal(x, y, err_msg=name)
+        if x is not None and x.dtype.names:  # records: bit for bit, so NaN fields compare
+            assert y is not None and x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=name)
     if (a / "trajectory.h5").exists():
         with h5py.File(a / "trajectory.h5") as fa, h5py.File(b / "trajectory.h5") as fb:
             pa = fa["particles/disks/position/value"][()]
