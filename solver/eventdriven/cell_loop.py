@@ -293,9 +293,8 @@ def _start(st, prm, cc, grid, t, t_end):
 
 
 @inlined
-def _finish(st, prm, cc, info, t, t_start):
-    """Every body flown to t [s], the clock and the call's time in the sums; the bodies'
-    check."""
+def _synchronise(st, prm, cc, t, t_start):
+    """Every body flown to t [s], the clock and the call's time in the sums."""
     for i in range(st.pos.shape[0]):
         _fly(st, cc, i, t, prm)
     _fly_block(st, cc, t, prm)
@@ -307,10 +306,16 @@ def _finish(st, prm, cc, info, t, t_start):
     sums.time += t - t_start
     sums.event_time += t - t_start
     st.clock[0].t = t
+
+
+@inlined
+def _finish(st, prm, cc, info, t, t_start):
+    """The call's end at t [s]: every body flown there, and checked."""
+    _synchronise(st, prm, cc, t, t_start)
     status = _check_block(st, cc, t, prm, info)
     if status != OK:
         return status
-    bad = first_bad_disk(0, st.pos.shape[0], st.pos, top.y)
+    bad = first_bad_disk(0, st.pos.shape[0], st.pos, st.top[0].y)
     if bad >= 0:
         y = st.pos[bad, 1]
         finite = math.isfinite(st.pos[bad, 0]) and math.isfinite(y)
@@ -342,15 +347,14 @@ def advance_cell_events(st, prm, ep, cc, grid, info, t_end, max_events):
         t = t_next
         status = _check_block(st, cc, t, prm, record)
         if status != OK:
-            _finish(st, prm, cc, record, t, t_start)
+            _synchronise(st, prm, cc, t, t_start)
             return status
         _fly(st, cc, i, t, prm)
         kind = cc.kind[i]
         if kind == CROSSING:
             if not cross(grid, i, cc.partner[i]):
-                y = st.pos[i, 1]
-                _finish(st, prm, cc, record, t, t_start)
-                return fail(record, FAIL_LEFT_CELL, y, i, t)
+                _synchronise(st, prm, cc, t, t_start)
+                return fail(record, FAIL_LEFT_CELL, st.pos[i, 1], i, t)
             _predict(st, prm, cc, grid, i, t, t_end)
             continue
         if kind == RENEWAL or _stale(cc, i):
@@ -370,7 +374,7 @@ def advance_cell_events(st, prm, ep, cc, grid, info, t_end, max_events):
             cc.hits[i] += 1
             status = _check_disk(st, cc, i, t, prm, record)
             if status != OK:
-                _finish(st, prm, cc, record, t, t_start)
+                _synchronise(st, prm, cc, t, t_start)
                 return status
             if kind == WITH_DISK:
                 cc.hits[w] += 1
@@ -381,6 +385,6 @@ def advance_cell_events(st, prm, ep, cc, grid, info, t_end, max_events):
         # a resting contact counts as a forced-elastic event: a run stuck in one stops
         status = _guard(guard, ep, n, forced or not hit, t, record)
         if status != OK:
-            _finish(st, prm, cc, record, t, t_start)
+            _synchronise(st, prm, cc, t, t_start)
             return status
     return _finish(st, prm, cc, record, t, t_start)
