@@ -61,6 +61,16 @@ def check_bodies(st, prm, ws, info, t):
     return OK
 
 
+@inlined
+def add_moments(q, vx, vy, weight):
+    """Add one disk's velocity moments, weighted by `weight` [s], to records.PROFILE bin q."""
+    q.count += weight
+    q.vx += vx * weight
+    q.vy += vy * weight
+    q.vx2 += vx * vx * weight
+    q.vy2 += vy * vy * weight
+
+
 @kernel
 def sample_profile(pos, vel, profile, weight, bin_h, h, g_d):
     """Add every disk's velocity moments, weighted by `weight` [s], to its y bin, where it
@@ -71,13 +81,7 @@ def sample_profile(pos, vel, profile, weight, bin_h, h, g_d):
         b = int((pos[i, 1] + (vel[i, 1] - 0.5 * g_d * h) * h) / bin_h)
         if b < 0 or b >= n_bins:
             continue
-        vx = vel[i, 0]
-        q = profile[b]
-        q.count += weight
-        q.vx += vx * weight
-        q.vy += vy * weight
-        q.vx2 += vx * vx * weight
-        q.vy2 += vy * vy * weight
+        add_moments(profile[b], vel[i, 0], vy, weight)
 
 
 @inlined

@@ -30,8 +30,8 @@ from ..integrate import first_bad_disk
 from ..jit import inlined, kernel
 from .calendar import build_calendar, next_event, reschedule
 from .cells import cross, crossing, disk_at, fill_grid, fly_disk, sample_lazy
-from .collide import BLOCK, FLOOR, FREE, collide_pair, restitution
-from .loop import _guard
+from .collide import BLOCK, FLOOR, FREE
+from .loop import _guard, collide_bodies
 from .predict import contact_time
 
 #: kinds of a disk's next event
@@ -122,25 +122,19 @@ def _row_touch(rx0, ry, wx, wy, a, t_max, prm, best, best_w):
 
 
 @inlined
-def _predict(st, prm, cc, grid, i, t, t_end):
-    """Disk i's next event after t [s] (it is flown to t), into the calendar."""
+def _disk_touch(st, prm, cc, grid, i, t, best):
+    """First touch before `best` [s] of disk i (flown to t [s]) with a free disk of the 3 x 3
+    cells around it: (time [s], partner, partner's collisions), partner -1 if none. r_x is
+    taken near the cells' own offset, so that the wrapped positions of disks on the period's
+    seam cannot pick the wrong image."""
     pos, vel, t_disk = st.pos, st.vel, cc.t_disk
     g = prm.g_disks
     d = prm.d
-    x = pos[i, 0]
-    y = pos[i, 1]
-    vx = vel[i, 0]
-    vy = vel[i, 1]
+    x, y, vx, vy = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
     cx = grid.cell_x[i]
     cy = grid.cell_y[i]
-    t_cross, direction = crossing(x, y, vx, vy, cx, cy, grid, g, prm.period)
-    t_max = min(t_cross, t_end - t)
-    best = t_max
-    kind = CROSSING if t_cross <= t_end - t else NO_EVENT
-    partner = direction
+    partner = -1
     stamp = 0
-    # free disks of the 3 x 3 cells; r_x is taken near the cells' own offset, so that the
-    # wrapped positions of disks on the period's seam cannot pick the wrong image
     for oy in range(-1, 2):
         ry_cell = cy + oy
         if ry_cell < 0 or ry_cell >= grid.ncy:
@@ -163,36 +157,63 @@ def _predict(st, prm, cc, grid, i, t, t_end):
                         tc = contact_time(rx, ry, vel[j, 0] - vx, wy, 0.0, d, best)
                         if tc < best:
                             best = tc
-                            kind = WITH_DISK
                             partner = j
                             stamp = cc.hits[j]
                 j = grid.after[j]
-    if cy == 0:  # the floor row stands still
-        rx0 = min_image(prm.x_floor + 0.5 * d - x, prm.period)
-        b_floor, w = _row_touch(rx0, -y, -vx, -vy, g, best, prm, best, -1)
-        if w >= 0:
-            best = b_floor
-            kind = WITH_FLOOR
-            partner = w
-    # the block's row: passed over when out of reach, else tried until it has moved a
-    # diameter past the disk (then renewed), so that a few of its disks suffice
+    return best, partner, stamp
+
+
+@inlined
+def _block_touch(st, prm, cc, i, t, best):
+    """Disk i's (flown to t [s]) next event with the block's row before `best` [s]: (time
+    [s], kind, block disk). The row is passed over when out of reach (kind NO_EVENT), else
+    tried until it has moved a diameter past the disk (kind RENEWAL if nothing comes
+    before), so that a few of its disks suffice."""
+    d = prm.d
+    g = prm.g_disks
+    y, vx, vy = st.pos[i, 1], st.vel[i, 0], st.vel[i, 1]
     x_top, y_top, vy_top = _block_at(st.top[0], cc.block_t[0], t, prm)
     ry = y_top - y
     wy = vy_top - vy
     a = g - prm.g
-    if abs(ry) - d <= (abs(wy) + 0.5 * abs(a) * best) * best:
-        wx = prm.u - vx
-        t_block = best if wx == 0.0 else min(best, d / abs(wx))
-        rx0 = min_image(x_top + 0.5 * d - x, prm.period)
-        b_top, w = _row_touch(rx0, ry, wx, wy, a, t_block, prm, math.inf, -1)
-        if w >= 0 and b_top <= t_block:
-            best = b_top
-            kind = WITH_BLOCK
-            partner = w
-            stamp = cc.block_hits[0]
-        elif t_block < best:
-            best = t_block
-            kind = RENEWAL
+    if abs(ry) - d > (abs(wy) + 0.5 * abs(a) * best) * best:
+        return best, NO_EVENT, -1
+    wx = prm.u - vx
+    t_block = best if wx == 0.0 else min(best, d / abs(wx))
+    rx0 = min_image(x_top + 0.5 * d - st.pos[i, 0], prm.period)
+    b_top, w = _row_touch(rx0, ry, wx, wy, a, t_block, prm, math.inf, -1)
+    if w >= 0 and b_top <= t_block:
+        return b_top, WITH_BLOCK, w
+    if t_block < best:
+        return t_block, RENEWAL, -1
+    return best, NO_EVENT, -1
+
+
+@inlined
+def _predict(st, prm, cc, grid, i, t, t_end):
+    """Disk i's next event after t [s] (it is flown to t), into the calendar."""
+    x, y, vx, vy = st.pos[i, 0], st.pos[i, 1], st.vel[i, 0], st.vel[i, 1]
+    g = prm.g_disks
+    cx = grid.cell_x[i]
+    cy = grid.cell_y[i]
+    t_cross, direction = crossing(x, y, vx, vy, cx, cy, grid, g, prm.period)
+    best = min(t_cross, t_end - t)
+    kind = CROSSING if t_cross <= t_end - t else NO_EVENT
+    partner = direction
+    stamp = 0
+    best, j, j_stamp = _disk_touch(st, prm, cc, grid, i, t, best)
+    if j >= 0:
+        kind, partner, stamp = WITH_DISK, j, j_stamp
+    if cy == 0:  # the floor row stands still
+        rx0 = min_image(prm.x_floor + 0.5 * prm.d - x, prm.period)
+        best, w = _row_touch(rx0, -y, -vx, -vy, g, best, prm, best, -1)
+        if w >= 0:
+            kind, partner = WITH_FLOOR, w
+    best, block_kind, w = _block_touch(st, prm, cc, i, t, best)
+    if block_kind == WITH_BLOCK:
+        kind, partner, stamp = WITH_BLOCK, w, cc.block_hits[0]
+    elif block_kind == RENEWAL:
+        kind = RENEWAL
     cc.kind[i] = kind
     cc.partner[i] = partner
     cc.stamp[i] = stamp
@@ -211,55 +232,28 @@ def _stale(cc, i):
 
 
 @inlined
-def _collide(st, prm, ep, cc, i, kind, w, t):
+def _collide(st, prm, ep, i, kind, w, t):
     """Collide disk i with its partner (free disk w, floor disk w or block disk w), all at
     t [s], if they approach; returns (collided, forced elastic)."""
-    pos, vel, last = st.pos, st.vel, st.last_collision
+    pos, vel = st.pos, st.vel
     top = st.top[0]
+    last_j = -math.inf
     if kind == WITH_DISK:
         xj, yj = pos[w, 0], pos[w, 1]
         vxj, vyj = vel[w, 0], vel[w, 1]
-        last_j = last[w]
+        last_j = st.last_collision[w]
         partner = FREE
     elif kind == WITH_FLOOR:
         xj, yj = wrap((w + 0.5) * prm.d + prm.x_floor, prm.period), 0.0
         vxj, vyj = 0.0, 0.0
-        last_j = -math.inf
         partner = FLOOR
     else:
         xj, yj = wrap((w + 0.5) * prm.d + top.x, prm.period), top.y
         vxj, vyj = prm.u, top.vy
-        last_j = -math.inf
         partner = BLOCK
     rx = min_image(xj - pos[i, 0], prm.period)
     ry = yj - pos[i, 1]
-    vxi, vyi = vel[i, 0], vel[i, 1]
-    s = math.sqrt(rx * rx + ry * ry)
-    v_n = ((vxj - vxi) * rx + (vyj - vyi) * ry) / s
-    if v_n >= 0.0:
-        return False, False
-    e, forced = restitution(ep.e, t, last[i], last_j, ep.t_repeat, v_n, ep.v_elastic)
-    vxi, vyi, vxj2, vyj2, impulse, impulse_x, lost = collide_pair(
-        rx, ry, vxi, vyi, vxj, vyj, e, prm.mass, partner, prm.m_top
-    )
-    vel[i, 0] = vxi
-    vel[i, 1] = vyi
-    last[i] = t
-    sums = st.sums[0]
-    if partner == FREE:
-        vel[w, 0] = vxj2
-        vel[w, 1] = vyj2
-        last[w] = t
-    elif partner == BLOCK:
-        sums.fx += impulse_x
-        sums.fy += impulse * ry / s
-        sums.work_in += -prm.u * impulse_x - 0.5 * prm.m_top * (vyj2 * vyj2 - vyj * vyj)
-        top.vy = vyj2
-    sums.dissipated += lost
-    sums.collisions += 1.0
-    if forced:
-        sums.forced_elastic += 1.0
-    return True, forced
+    return collide_bodies(st, prm, ep, i, w, partner, rx, ry, vxj, vyj, last_j, t)
 
 
 @inlined
@@ -323,11 +317,39 @@ def _finish(st, prm, cc, info, t, t_start):
     return OK
 
 
+@inlined
+def _collision_event(st, prm, ep, cc, grid, info, i, kind, t, t_end):
+    """Disk i's collision of `kind` at t [s] (i is flown there): the partner flown too, the
+    impulse, the participants' counts and next events, the guard; returns a status code."""
+    guard = st.guard[0]
+    w = cc.partner[i]
+    if kind == WITH_DISK:
+        _fly(st, cc, w, t, prm)
+    elif kind == WITH_BLOCK:
+        _fly_block(st, cc, t, prm)
+    hit, forced = _collide(st, prm, ep, i, kind, w, t)
+    if hit:
+        guard.collisions += 1
+        if forced:
+            guard.forced_elastic += 1
+        cc.hits[i] += 1
+        status = _check_disk(st, cc, i, t, prm, info)
+        if status != OK:
+            return status
+        if kind == WITH_DISK:
+            cc.hits[w] += 1
+            _predict(st, prm, cc, grid, w, t, t_end)
+        elif kind == WITH_BLOCK:
+            cc.block_hits[0] += 1
+    _predict(st, prm, cc, grid, i, t, t_end)
+    # a resting contact counts as a forced-elastic event: a run stuck in one stops
+    return _guard(guard, ep, st.pos.shape[0], forced or not hit, t, info)
+
+
 @kernel
 def advance_cell_events(st, prm, ep, cc, grid, info, t_end, max_events):
     """Run state `st` from its clock to t_end [s], or for max_events collisions; returns a
     status code (codes.OK, or a failure noted in `info[0]`)."""
-    guard = st.guard[0]
     record = info[0]
     n = st.pos.shape[0]
     t_start = st.clock[0].t
@@ -360,30 +382,8 @@ def advance_cell_events(st, prm, ep, cc, grid, info, t_end, max_events):
         if kind == RENEWAL or _stale(cc, i):
             _predict(st, prm, cc, grid, i, t, t_end)
             continue
-        w = cc.partner[i]
-        if kind == WITH_DISK:
-            _fly(st, cc, w, t, prm)
-        elif kind == WITH_BLOCK:
-            _fly_block(st, cc, t, prm)
         events += 1
-        hit, forced = _collide(st, prm, ep, cc, i, kind, w, t)
-        if hit:
-            guard.collisions += 1
-            if forced:
-                guard.forced_elastic += 1
-            cc.hits[i] += 1
-            status = _check_disk(st, cc, i, t, prm, record)
-            if status != OK:
-                _synchronise(st, prm, cc, t, t_start)
-                return status
-            if kind == WITH_DISK:
-                cc.hits[w] += 1
-                _predict(st, prm, cc, grid, w, t, t_end)
-            elif kind == WITH_BLOCK:
-                cc.block_hits[0] += 1
-        _predict(st, prm, cc, grid, i, t, t_end)
-        # a resting contact counts as a forced-elastic event: a run stuck in one stops
-        status = _guard(guard, ep, n, forced or not hit, t, record)
+        status = _collision_event(st, prm, ep, cc, grid, record, i, kind, t, t_end)
         if status != OK:
             _synchronise(st, prm, cc, t, t_start)
             return status

@@ -14,6 +14,7 @@ keeps the cost of a collision independent of the number of disks.
 
 import math
 
+from ..events import add_moments
 from ..geometry import min_image, wrap
 from ..jit import inlined
 
@@ -174,10 +175,4 @@ def sample_lazy(pos, vel, t_disk, profile, weight, bin_h, t, g):
         b = int(y / bin_h)
         if b < 0 or b >= n_bins:
             continue
-        vx = vel[i, 0]
-        q = profile[b]
-        q.count += weight
-        q.vx += vx * weight
-        q.vy += vy * weight
-        q.vx2 += vx * vx * weight
-        q.vy2 += vy * vy * weight
+        add_moments(profile[b], vel[i, 0], vy, weight)

@@ -141,9 +141,7 @@ def _sample_until(st, prm, t, t_next):
 @inlined
 def _collide(st, prm, ep, p, t):
     """Collide listed pair p at time t [s] if it approaches; returns (kind of partner,
-    collided, forced elastic). A block collision adds its impulse [N s] to the block's sums,
-    and its work on the free disks: the drive's, -u J_x, less what the block's fall gave
-    up."""
+    collided, forced elastic)."""
     pos, vel, last = st.pos, st.vel, st.last_collision
     top = st.top[0]
     n = pos.shape[0]
@@ -163,11 +161,24 @@ def _collide(st, prm, ep, p, t):
     else:
         kind = BLOCK
         vxj, vyj = prm.u, top.vy
+    hit, forced = collide_bodies(st, prm, ep, i, j, kind, rx, ry, vxj, vyj, last_j, t)
+    return kind, hit, forced
+
+
+@inlined
+def collide_bodies(st, prm, ep, i, j, kind, rx, ry, vxj, vyj, last_j, t):
+    """Collide free disk i with partner j of `kind` (free disk j, floor or block), at
+    separation (rx, ry) [m] and partner velocity (vxj, vyj) [m/s] at time t [s], if they
+    approach; returns (collided, forced elastic). A block collision adds its impulse [N s]
+    to the block's sums, and its work on the free disks: the drive's, -u J_x, less what the
+    block's fall gave up. Both event loops collide through this."""
+    vel, last = st.vel, st.last_collision
+    top = st.top[0]
     vxi, vyi = vel[i, 0], vel[i, 1]
     s = math.sqrt(rx * rx + ry * ry)
     v_n = ((vxj - vxi) * rx + (vyj - vyi) * ry) / s
     if v_n >= 0.0:
-        return kind, False, False
+        return False, False
     e, forced = restitution(ep.e, t, last[i], last_j, ep.t_repeat, v_n, ep.v_elastic)
     vxi, vyi, vxj2, vyj2, impulse, impulse_x, lost = collide_pair(
         rx, ry, vxi, vyi, vxj, vyj, e, prm.mass, kind, prm.m_top
@@ -189,7 +200,7 @@ def _collide(st, prm, ep, p, t):
     sums.collisions += 1.0
     if forced:
         sums.forced_elastic += 1.0
-    return kind, True, forced
+    return True, forced
 
 
 @inlined
