@@ -5,12 +5,17 @@ for, the same bits every time and after a resume, collapse detected, large scene
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
-from test_eventdriven_run import _resumed, _stopped_after, smallest_gap
+from test_eventdriven_run import (
+    assert_block_momentum_balance,
+    assert_energy_conserved,
+    assert_never_overlaps,
+    assert_same_bits_and_resume,
+    smallest_gap,
+)
 from test_storage import assert_same_run
 
 from snoflo.solver import method_choice
@@ -123,13 +128,7 @@ def test_no_pair_ever_overlaps_in_cells(width, rows, cols, load, speed, gravity_
     config = wide_config(
         width, rows, cols, load, speed, seed, drive={"gravity_on_disks": gravity_on_disks}
     )
-    sim = Simulation(config)
-    worst = math.inf
-    for k in range(1, 401):
-        sim.advance_to(0.02 * k / 400)
-        worst = min(worst, smallest_gap(sim))
-    assert sim.state.guard[0]["collisions"] > 1000
-    assert worst > -1e-9
+    assert_never_overlaps(config)
 
 
 @pytest.mark.parametrize("gravity_on_disks", [False, True])
@@ -138,42 +137,18 @@ def test_elastic_run_in_cells_conserves_energy(gravity_on_disks):
     config = wide_config(
         duration=0.004, particles={"restitution": 1.0}, drive={"gravity_on_disks": gravity_on_disks}
     )
-    rows = [iv["measurements"] for iv in Simulation(config).run().intervals]
-    for row in rows:
-        assert row["energy_dissipated"] == 0.0
-        assert row["energy_input"] != 0.0
-        assert row["kinetic_energy_change"] == pytest.approx(row["energy_input"], rel=1e-9)
+    assert_energy_conserved(config)
 
 
 def test_block_momentum_balance_in_cells():
     """The load residual of an interval is the block's change of vertical speed over g T."""
-    config = wide_config(duration=0.02, intervals=4)
-    sim = Simulation(config)
-    for boundary in sim.schedule:
-        vy_start = float(sim.state.top[0]["vy"])
-        t_start = sim.time
-        sim.advance_to(boundary.time)
-        row = sim.close_interval()["measurements"]
-        dv = float(sim.state.top[0]["vy"]) - vy_start
-        g, span = config.drive.gravity, sim.time - t_start
-        assert row["load_residual"] == pytest.approx(dv / (g * span), rel=1e-8, abs=1e-12)
+    assert_block_momentum_balance(wide_config(duration=0.02, intervals=4))
 
 
 def test_cells_same_config_same_bits_and_resume():
     """Two runs agree bit for bit, and so does one resumed at an inner boundary (grid and
     calendar are rebuilt from the state there)."""
-    config = wide_config(duration=0.02, intervals=4)
-    whole = Simulation(config)
-    whole.run()
-    again = Simulation(config)
-    again.run()
-    resumed = _resumed(config, _stopped_after(config, 2))
-    resumed.run()
-    for other in (again, resumed):
-        for name, a in whole.state.arrays().items():
-            assert a.tobytes() == other.state.arrays()[name].tobytes(), name
-        rows = [iv["measurements"] for iv in other.record.intervals]
-        assert json.dumps(rows) == json.dumps([iv["measurements"] for iv in whole.record.intervals])
+    assert_same_bits_and_resume(wide_config(duration=0.02, intervals=4))
 
 
 def test_collapse_in_cells_stops_the_run():

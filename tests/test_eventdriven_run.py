@@ -72,7 +72,12 @@ def test_no_pair_ever_overlaps(load, speed, seed):
     """Looked at every 50 us (a quarter of the time a disk takes to cross another at the
     shear speed), no two bodies of a run ever overlap: a missed collision would let two
     disks pass through each other."""
-    sim = Simulation(ed_config(load, speed, seed, duration=0.02))
+    assert_never_overlaps(ed_config(load, speed, seed, duration=0.02))
+
+
+def assert_never_overlaps(config: RunConfig) -> None:
+    """Looked at every 50 us of its 0.02 s, no two bodies of a run overlap."""
+    sim = Simulation(config)
     worst = math.inf
     for k in range(1, 401):
         sim.advance_to(0.02 * k / 400)
@@ -86,9 +91,17 @@ def test_elastic_run_conserves_energy(gravity_on_disks):
     """With e = 1 no collision dissipates, and the drive's and gravity's work, summed from
     the impulses, is the disks' gain of kinetic energy, read from their velocities (over
     a few ms: nothing dissipates the drive's work, and the flow heats up)."""
-    config = ed_config(
-        duration=0.004, particles={"restitution": 1.0}, drive={"gravity_on_disks": gravity_on_disks}
+    assert_energy_conserved(
+        ed_config(
+            duration=0.004,
+            particles={"restitution": 1.0},
+            drive={"gravity_on_disks": gravity_on_disks},
+        )
     )
+
+
+def assert_energy_conserved(config: RunConfig) -> None:
+    """An elastic run: no dissipation, and the work done is the kinetic energy gained."""
     rows = [iv["measurements"] for iv in Simulation(config).run().intervals]
     for row in rows:
         assert row["energy_dissipated"] == 0.0
@@ -99,7 +112,11 @@ def test_elastic_run_conserves_energy(gravity_on_disks):
 def test_block_momentum_balance():
     """The impulses the disks give the block minus its weight change its momentum: the
     load residual of an interval is the block's change of vertical speed over g T."""
-    config = ed_config(duration=0.02, intervals=4)
+    assert_block_momentum_balance(ed_config(duration=0.02, intervals=4))
+
+
+def assert_block_momentum_balance(config: RunConfig) -> None:
+    """Each interval's load residual is the block's change of vertical speed over g T."""
     sim = Simulation(config)
     for boundary in sim.schedule:
         vy_start = float(sim.state.top[0]["vy"])
@@ -136,7 +153,11 @@ def _resumed(config: RunConfig, part: Simulation) -> Simulation:
 def test_same_config_same_bits_and_resume():
     """Two runs of a config agree bit for bit, and so does one resumed from the state and
     record it had at an inner boundary (the calendar is rebuilt from the state there)."""
-    config = ed_config(duration=0.02, intervals=4)
+    assert_same_bits_and_resume(ed_config(duration=0.02, intervals=4))
+
+
+def assert_same_bits_and_resume(config: RunConfig) -> None:
+    """Two runs and one resumed at its second boundary end bit for bit alike."""
     whole = Simulation(config)
     whole.run()
     again = Simulation(config)
