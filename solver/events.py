@@ -17,7 +17,7 @@ from .codes import (
     OK,
 )
 from .freeflight import image_safe_limit, time_to_contact
-from .integrate import first_bad_disk, fly
+from .integrate import fly
 from .jit import inlined, kernel
 from .neighbours import rebuild_list
 from .rheology import sample_rheology
@@ -33,11 +33,9 @@ def fail(info, code, value, index, t):
 
 
 @inlined
-def _first_bad(st, prm, part_sums):
-    """First disk outside the wall rows or not finite, -1 if none; a move in parts noted
-    each part's first bad disk in `part_sums`."""
-    if prm.parts == 1:
-        return first_bad_disk(0, st.pos.shape[0], st.pos, st.top[0].y)
+def _first_bad(prm, part_sums):
+    """First disk outside the wall rows or not finite, -1 if none, as the last move noted it
+    part by part in `part_sums`."""
     for c in range(prm.parts):
         if part_sums[c].bad >= 0:
             return part_sums[c].bad
@@ -46,13 +44,14 @@ def _first_bad(st, prm, part_sums):
 
 @inlined
 def check_bodies(st, prm, ws, info, t):
-    """Status after a move: every disk between the wall rows, the top block in range."""
+    """Status after a move (solver.integrate.move_bodies, which notes the bad disks): every
+    disk between the wall rows, the top block in range."""
     top = st.top[0]
     if not (math.isfinite(top.y) and math.isfinite(top.vy)):
         return fail(info, FAIL_NONFINITE, top.y, -1, t)
     if top.y > prm.y_ceiling:
         return fail(info, FAIL_FLEW_OFF, top.y, -1, t)
-    bad = _first_bad(st, prm, ws.part_sums)
+    bad = _first_bad(prm, ws.part_sums)
     if bad >= 0:
         x, y = st.pos[bad, 0], st.pos[bad, 1]
         if not (math.isfinite(x) and math.isfinite(y)):

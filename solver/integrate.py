@@ -15,31 +15,50 @@ import math
 from numba import prange
 
 from .forces import part_bounds
-from .geometry import wrap
+from .geometry import min_image, wrap
 from .grains import grains_of, mass_of, mass_weighted, spin_drift, spin_free, spin_kick
 from .jit import inlined, threaded_kernel
-from .neighbours import disks_far, list_is_stale, top_far
+from .neighbours import top_far
 
 
 @inlined
-def _move_disks(lo, hi, pos, vel, acc, prm, h, drift, radius, omega, alpha):
+def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part, radius,
+                omega, alpha):  # fmt: skip
     """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `drift`, their velocities (and spins)
-    by a h (the 1988 update, in the same pass); returns the sum of their y displacements
-    weighted by mass / m [m]."""
+    by a h (the 1988 update), checking each new position in the same pass: into the
+    records.PART `part` go the sum of the y displacements weighted by mass / m [m], whether
+    (with `check_list`) some disk moved more than skin / 2 since the list was built, and the
+    first disk not finite or outside the wall rows (the top row at y_top [m]), -1 if none.
+
+    One pass, so that a large scene streams its positions once a move, not three times.
+    """
     period = prm.period
     hh = 0.5 * h * h
+    limit2 = (0.5 * prm.skin) ** 2
     dy_sum = 0.0
+    far = False
+    bad = -1
     for i in range(lo, hi):
         dy = vel[i, 1] * h + acc[i, 1] * hh
-        pos[i, 0] = wrap(pos[i, 0] + vel[i, 0] * h + acc[i, 0] * hh, period)
-        pos[i, 1] += dy
+        x = wrap(pos[i, 0] + vel[i, 0] * h + acc[i, 0] * hh, period)
+        y = pos[i, 1] + dy
+        pos[i, 0] = x
+        pos[i, 1] = y
         dy_sum += mass_weighted(radius, i, prm.d, dy)
         if drift:
             vel[i, 0] += acc[i, 0] * h
             vel[i, 1] += acc[i, 1] * h
+        if check_list:
+            ex = min_image(x - ref_pos[i, 0], period)
+            ey = y - ref_pos[i, 1]
+            far |= ex * ex + ey * ey > limit2
+        if bad < 0 and not (math.isfinite(x) and y >= 0.0 and y <= y_top):
+            bad = i
     if drift:
         spin_drift(omega, alpha, lo, hi, h)
-    return dy_sum
+    part.dy = dy_sum
+    part.stale = 1 if far else 0
+    part.bad = bad
 
 
 @inlined
@@ -63,10 +82,8 @@ def _move_parts(
     n_parts = prm.parts
     for c in prange(n_parts):
         lo, hi = part_bounds(pos.shape[0], n_parts, c)
-        part = part_sums[c]
-        part.dy = _move_disks(lo, hi, pos, vel, acc, prm, h, drift, radius, omega, alpha)
-        part.stale = 1 if check_list and disks_far(lo, hi, pos, ref_pos, prm) else 0
-        part.bad = first_bad_disk(lo, hi, pos, y_top)
+        _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list,
+                    part_sums[c], radius, omega, alpha)  # fmt: skip
     dy_sum = part_sums[0].dy
     stale = part_sums[0].stale > 0
     for c in range(1, n_parts):
@@ -80,7 +97,8 @@ def move_bodies(st, prm, h, drift, part_sums):
     """Advance every body by v h + a h^2 / 2 (and, with `drift`, the disks' velocities by a h).
 
     Returns the top block's displacement (dx, dy) [m], the work of gravity on the disks [J]
-    and, with a Verlet list, whether some body moved more than skin / 2 since it was built.
+    and, with a Verlet list, whether some body moved more than skin / 2 since it was built;
+    each part's first bad disk is noted in `part_sums` (see solver.events.check_bodies).
     """
     top = st.top[0]
     dx_top = prm.u * h
@@ -89,14 +107,16 @@ def move_bodies(st, prm, h, drift, part_sums):
     top.y += dy_top
     top.drift += dx_top
     if prm.parts == 1:
-        dy_sum = _move_disks(0, st.pos.shape[0], st.pos, st.vel, st.acc, prm, h, drift,
-                             st.radius, st.omega, st.alpha)  # fmt: skip
-        stale = prm.verlet_list and list_is_stale(st, prm)
+        part = part_sums[0]
+        _move_disks(0, st.pos.shape[0], st.pos, st.vel, st.acc, st.ref_pos, prm, h, drift,
+                    top.y, prm.verlet_list, part, st.radius, st.omega, st.alpha)  # fmt: skip
+        dy_sum = part.dy
+        stale = part.stale > 0
     else:
         dy_sum, stale = _move_parts(st.pos, st.vel, st.acc, st.ref_pos, prm, h, drift, top.y,
                                     prm.verlet_list, part_sums, st.radius, st.omega,
                                     st.alpha)  # fmt: skip
-        stale = prm.verlet_list and (stale or top_far(top, prm))
+    stale = prm.verlet_list and (stale or top_far(top, prm))
     return dx_top, dy_top, -prm.mass * prm.g_disks * dy_sum, stale
 
 

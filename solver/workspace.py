@@ -59,13 +59,15 @@ def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
     rough = prm.mu_p > 0.0
     loop = rec.record(rec.LOOP)
     loop["jump_limit"] = np.inf  # no jump yet
+    part_sums = np.zeros(prm.parts, dtype=rec.PART)
+    part_sums["bad"] = -1  # no move yet, so no bad disk noted
     return Workspace(
         frc=np.zeros((n_free, 2)),
         counts=np.zeros((prm.parts, bodies), dtype=rec.COUNTS),
         spills=np.zeros(spill, dtype=rec.SPILL),
         spans=np.zeros(prm.parts, dtype=rec.SPAN),
         parts=np.zeros(prm.parts, dtype=rec.EVAL),
-        part_sums=np.zeros(prm.parts, dtype=rec.PART),
+        part_sums=part_sums,
         ev=rec.record(rec.EVAL),
         loop=loop,
         pending=rec.record(rec.PENDING),
