@@ -54,6 +54,20 @@ def test_disk_crossing_the_floor_is_caught():
     assert caught.value.cause == "left_cell"
 
 
+@pytest.mark.parametrize("integrator", ["verlet", "snoflo1988"])
+@pytest.mark.parametrize("parts", [1, 2, 3])
+def test_the_lowest_disk_out_of_the_cell_is_named_in_any_partitions(parts, integrator):
+    """The move notes, part by part, the first disk it put out of the cell: of disks 13, 27 and
+    30 sent through the floor (in one part, or 13 in a part below the other two), 13 is named."""
+    config = thesis(scene={"width": 8, "rows": 4, "cols": 8}, run=SHORT,
+                    numerics={"partitions": parts, "integrator": integrator})  # fmt: skip
+    sim = Simulation(config)
+    sim.state.vel[[30, 27, 13], 1] = -1e5
+    with pytest.raises(SolverFailure, match="disk 13 left the cell below the floor") as caught:
+        sim.advance_to(1e-5)
+    assert caught.value.cause == "left_cell"
+
+
 def test_non_finite_state_is_caught():
     sim = Simulation(thesis(run=SHORT))
     sim.state.vel[3, 0] = np.nan
