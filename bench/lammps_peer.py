@@ -156,8 +156,17 @@ def build(data: dict, pair: str, skin_d: float):
 
 
 #: steps before timing: past LAMMPS's first spatial sort of the atoms (every 1000 steps by
-#: default), which a large scene needs to run at its speed
+#: default), which a large scene needs to run at its speed. bench.scaling times SNOFLO over
+#: the same steps (`timed_steps`): the cell starts compressed under the block, nearly every
+#: disk in contact, and the cost of a step falls by half as it dilates into shear flow, so
+#: two codes, or two sizes, compare only at the same time after the start
 WARM_STEPS = 1100
+
+
+def timed_steps(n_free: int) -> int:
+    """Steps of one timed stretch of a cell of n_free disks (each code takes the best of a
+    few consecutive stretches after WARM_STEPS)."""
+    return 200 if n_free > 10_000 else (1000 if n_free > 1000 else 10_000)
 
 
 def measure(rows: int, cols: int, width: int, friction: float, dispersity: float = 0.0,
@@ -172,7 +181,7 @@ def measure(rows: int, cols: int, width: int, friction: float, dispersity: float
             "run": {"duration": 1.0, "interval": 1.0}}  # fmt: skip
     lmp, config = build(data, pair, skin_d)
     n = config.n_free
-    steps = span_steps or (200 if n > 10_000 else (1000 if n > 1000 else 10_000))
+    steps = span_steps or timed_steps(n)
     lmp.command(f"run {WARM_STEPS}")
     walls = []
     for _ in range(repeats):

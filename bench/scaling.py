@@ -6,8 +6,10 @@ memory per disk, beside LAMMPS on the same cells in the same benchmark run.
 Cells ~10 rows deep whose width and columns grow with N (jitter 0.02 d, so that columns are
 not copies of each other), 5000 d/s, 15 kPa, default step and default partitions (1 below
 solver.config.PARTITION_FROM free disks, else 2). Each thread count runs in its own process
-(NUMBA_NUM_THREADS is read when Numba starts); each size is timed `repeats` times after a
-warm-up and the best is kept, since other tenants of the machine only ever slow a run down.
+(NUMBA_NUM_THREADS is read when Numba starts); each size is timed over `repeats` consecutive
+stretches after the first WARM_STEPS steps, the very steps LAMMPS is timed over
+(bench.lammps_peer), and the best is kept, since other tenants of the machine only ever slow
+a run down.
 With the bench extra, LAMMPS (bench.lammps_peer: pair gran/hooke, one core) runs every cell
 too; SNOFLO on one core, on two and LAMMPS alternate `rounds` times, each keeping its best.
 """
@@ -23,6 +25,7 @@ import sys
 import time
 from pathlib import Path
 
+from bench.lammps_peer import WARM_STEPS, timed_steps
 from bench.rounds import keep_best
 
 SIZES = [
@@ -54,9 +57,11 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
     config = RunConfig.model_validate(data)
     sim = Simulation(config)
     n = config.n_free
-    t = 1e-5 if n > 100_000 else (2e-5 if n > 10_000 else 2e-4)
+    # the steps LAMMPS times (bench.lammps_peer): the same stretch of the same flow
+    dt = config.step
+    t = WARM_STEPS * dt
     sim.advance_to(t)
-    span = 1e-5 if n > 100_000 else (2e-5 if n > 10_000 else (1e-4 if n > 1000 else 1e-3))
+    span = timed_steps(n) * dt
     walls, steps = [], 0
     for _ in range(repeats):
         steps0 = int(sim.state.counters[0]["steps"])
