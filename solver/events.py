@@ -47,17 +47,33 @@ def check_bodies(st, prm, ws, info, t):
     """Status after a move (solver.integrate.move_bodies, which notes the bad disks): every
     disk between the wall rows, the top block in range."""
     top = st.top[0]
-    if not (math.isfinite(top.y) and math.isfinite(top.vy)):
-        return fail(info, FAIL_NONFINITE, top.y, -1, t)
-    if top.y > prm.y_ceiling:
-        return fail(info, FAIL_FLEW_OFF, top.y, -1, t)
-    bad = _first_bad(prm, ws.part_sums)
-    if bad >= 0:
-        x, y = st.pos[bad, 0], st.pos[bad, 1]
-        if not (math.isfinite(x) and math.isfinite(y)):
-            return fail(info, FAIL_NONFINITE, y, bad, t)
-        return fail(info, FAIL_LEFT_CELL, y, bad, t)
+    status = block_failure(top.y, top.vy, prm, info, t)
+    if status != OK:
+        return status
+    return bad_disk_failure(st, info, _first_bad(prm, ws.part_sums), t)
+
+
+@inlined
+def block_failure(y, vy, prm, info, t):
+    """The failure of a top block at height y [m] with speed vy [m/s] at t [s] (OK if none):
+    not finite, or above the ceiling."""
+    if not (math.isfinite(y) and math.isfinite(vy)):
+        return fail(info, FAIL_NONFINITE, y, -1, t)
+    if y > prm.y_ceiling:
+        return fail(info, FAIL_FLEW_OFF, y, -1, t)
     return OK
+
+
+@inlined
+def bad_disk_failure(st, info, bad, t):
+    """The failure of disk `bad` (-1: none, OK) found out of the cell at t [s]: not finite,
+    or outside the wall rows."""
+    if bad < 0:
+        return OK
+    x, y = st.pos[bad, 0], st.pos[bad, 1]
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return fail(info, FAIL_NONFINITE, y, bad, t)
+    return fail(info, FAIL_LEFT_CELL, y, bad, t)
 
 
 @inlined

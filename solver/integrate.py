@@ -15,10 +15,17 @@ import math
 from numba import prange
 
 from .forces import part_bounds
-from .geometry import min_image, wrap
+from .geometry import wrap
 from .grains import grains_of, mass_of, mass_weighted, spin_drift, spin_free, spin_kick
 from .jit import inlined, threaded_kernel
-from .neighbours import top_far
+from .neighbours import moved_far, top_far
+
+
+@inlined
+def outside_cell(x, y, y_top):
+    """True when a disk at (x, y) [m] is not finite or not between the wall rows (the top
+    row at y_top [m])."""
+    return not (math.isfinite(x) and y >= 0.0 and y <= y_top)
 
 
 @inlined
@@ -49,10 +56,8 @@ def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list
             vel[i, 0] += acc[i, 0] * h
             vel[i, 1] += acc[i, 1] * h
         if check_list:
-            ex = min_image(x - ref_pos[i, 0], period)
-            ey = y - ref_pos[i, 1]
-            far |= ex * ex + ey * ey > limit2
-        if bad < 0 and not (math.isfinite(x) and y >= 0.0 and y <= y_top):
+            far |= moved_far(x, y, ref_pos, i, period, limit2)
+        if bad < 0 and outside_cell(x, y, y_top):
             bad = i
     if drift:
         spin_drift(omega, alpha, lo, hi, h)
@@ -65,8 +70,7 @@ def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list
 def first_bad_disk(lo, hi, pos, y_top):
     """First of disks lo..hi-1 that is not finite or outside the wall rows, -1 if none."""
     for i in range(lo, hi):
-        y = pos[i, 1]
-        if not (math.isfinite(pos[i, 0]) and y >= 0.0 and y <= y_top):
+        if outside_cell(pos[i, 0], pos[i, 1], y_top):
             return i
     return -1
 

@@ -31,14 +31,20 @@ def top_far(top, prm):
 
 
 @inlined
+def moved_far(x, y, ref_pos, i, period, limit2):
+    """True when disk i, now at (x, y) [m], is more than sqrt(limit2) [m] from where it was
+    when the list was built (`ref_pos`)."""
+    dx = min_image(x - ref_pos[i, 0], period)
+    dy = y - ref_pos[i, 1]
+    return dx * dx + dy * dy > limit2
+
+
+@inlined
 def disks_far(lo, hi, pos, ref_pos, prm):
     """True when one of disks lo..hi-1 moved more than skin / 2 since the list was built."""
-    period = prm.period
     limit2 = (0.5 * prm.skin) ** 2
     for i in range(lo, hi):
-        dx = min_image(pos[i, 0] - ref_pos[i, 0], period)
-        dy = pos[i, 1] - ref_pos[i, 1]
-        if dx * dx + dy * dy > limit2:
+        if moved_far(pos[i, 0], pos[i, 1], ref_pos, i, prm.period, limit2):
             return True
     return False
 

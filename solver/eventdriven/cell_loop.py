@@ -23,10 +23,10 @@ uninterrupted run did.
 
 import math
 
-from ..codes import FAIL_FLEW_OFF, FAIL_LEFT_CELL, FAIL_NONFINITE, OK
-from ..events import fail
+from ..codes import FAIL_LEFT_CELL, OK
+from ..events import bad_disk_failure, block_failure, fail
 from ..geometry import min_image, wrap
-from ..integrate import first_bad_disk
+from ..integrate import first_bad_disk, outside_cell
 from ..jit import inlined, kernel
 from .calendar import build_calendar, next_event, reschedule
 from .cells import cross, crossing, disk_at, fill_grid, fly_disk, sample_lazy
@@ -79,25 +79,16 @@ def _fly(st, cc, i, t, prm):
 @inlined
 def _check_disk(st, cc, i, t, prm, info):
     """Disk i (flown to t) finite and between the floor row and the block."""
-    x = st.pos[i, 0]
-    y = st.pos[i, 1]
-    if not (math.isfinite(x) and math.isfinite(y)):
-        return fail(info, FAIL_NONFINITE, y, i, t)
     _, y_top, _ = _block_at(st.top[0], cc.block_t[0], t, prm)
-    if y < 0.0 or y > y_top:
-        return fail(info, FAIL_LEFT_CELL, y, i, t)
-    return OK
+    bad = i if outside_cell(st.pos[i, 0], st.pos[i, 1], y_top) else -1
+    return bad_disk_failure(st, info, bad, t)
 
 
 @inlined
 def _check_block(st, cc, t, prm, info):
     """The block at t [s] finite and below the ceiling."""
     _, y, vy = _block_at(st.top[0], cc.block_t[0], t, prm)
-    if not (math.isfinite(y) and math.isfinite(vy)):
-        return fail(info, FAIL_NONFINITE, y, -1, t)
-    if y > prm.y_ceiling:
-        return fail(info, FAIL_FLEW_OFF, y, -1, t)
-    return OK
+    return block_failure(y, vy, prm, info, t)
 
 
 @inlined
@@ -310,11 +301,7 @@ def _finish(st, prm, cc, info, t, t_start):
     if status != OK:
         return status
     bad = first_bad_disk(0, st.pos.shape[0], st.pos, st.top[0].y)
-    if bad >= 0:
-        y = st.pos[bad, 1]
-        finite = math.isfinite(st.pos[bad, 0]) and math.isfinite(y)
-        return fail(info, FAIL_LEFT_CELL if finite else FAIL_NONFINITE, y, bad, t)
-    return OK
+    return bad_disk_failure(st, info, bad, t)
 
 
 @inlined
