@@ -14,7 +14,17 @@ from numba import njit
 # `_nrt=False` compiles without the reference-counting runtime: the kernels only index
 # arrays they are given (temporaries come from snoflo.solver.workspace), and skipping the atomic
 # reference counts on every array argument halves the cost of a step of a small scene.
-JIT_OPTIONS: dict[str, Any] = {"cache": True, "fastmath": False, "nogil": True, "_nrt": False}
+#
+# `error_model="numpy"`: a float division by zero gives inf or NaN, which the run's checks
+# name as a failure, instead of a Python exception raised from inside the kernel; it also
+# drops the zero test before every division (the thesis scene's step 4 % faster, measured).
+JIT_OPTIONS: dict[str, Any] = {
+    "cache": True,
+    "fastmath": False,
+    "nogil": True,
+    "_nrt": False,
+    "error_model": "numpy",
+}
 
 
 def kernel(fn):
