@@ -68,6 +68,18 @@ def test_the_lowest_disk_out_of_the_cell_is_named_in_any_partitions(parts, integ
     assert caught.value.cause == "left_cell"
 
 
+@pytest.mark.parametrize("integrator", ["verlet", "snoflo1988"])
+def test_coincident_disks_fail_as_a_named_overlap(integrator):
+    """Two disks at one centre: the force's direction divides by a zero distance, which the
+    kernels carry as inf / NaN to the overlap check (a Python ZeroDivisionError from inside
+    the kernel is what the 1988 step raised before the numpy error model)."""
+    sim = Simulation(thesis(run=SHORT, numerics={"integrator": integrator}))
+    sim.state.pos[1] = sim.state.pos[0]
+    with pytest.raises(SolverFailure, match="overlap 1 d exceeds 0.10 d") as caught:
+        sim.advance_to(1e-5)
+    assert caught.value.cause == "overlap"
+
+
 def test_non_finite_state_is_caught():
     sim = Simulation(thesis(run=SHORT))
     sim.state.vel[3, 0] = np.nan
