@@ -185,7 +185,7 @@ def _jump_horizon(vel, top, prm):
 
 
 @kernel
-def _try_jump(st, prm, remaining, ws):
+def _try_jump(st, prm, remaining, part_sums, loop):
     """Jump if the next contact is at least a step away (or beyond the boundary).
 
     Returns (jump length [s], 0 if none; the largest relative speed at the jump [m/s]).
@@ -194,8 +194,8 @@ def _try_jump(st, prm, remaining, ws):
     t_jump, v_rel = time_to_contact(st, prm, limit, not prm.verlet_list)
     if t_jump < prm.dt and t_jump < remaining:
         return 0.0, 0.0
-    y_integral, g_work, stale = fly(st, prm, t_jump, ws.part_sums)
-    ws.loop[0].stale = stale
+    y_integral, g_work, stale = fly(st, prm, t_jump, part_sums)
+    loop[0].stale = stale
     sums = st.sums[0]
     sums.time += t_jump
     sums.y_top += y_integral
@@ -216,7 +216,8 @@ def jump_event(st, prm, ws, info, t, t_end):
         status = rebuild_or_fail(st, prm, ws, info, t)
         if status != OK:
             return True, status
-    t_jump, v_rel = _try_jump(st, prm, t_end - t, ws)
+    # a real call passes every array of its arguments: of the workspace, only what it uses
+    t_jump, v_rel = _try_jump(st, prm, t_end - t, ws.part_sums, ws.loop)
     if t_jump == 0.0:
         return False, OK
     ws.loop[0].jump_limit = v_rel * prm.dt * 1.01 + 1e-12 * prm.d

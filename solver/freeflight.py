@@ -69,7 +69,7 @@ def body_motion(j, vel, n_free, prm, top):
     return prm.u, top.vy, -prm.g
 
 
-@kernel
+@inlined
 def time_to_contact(st, prm, t_limit, periodic_images):
     """Largest safe free-flight time <= t_limit [s] over the listed pairs of state `st`.
 

@@ -9,6 +9,7 @@ to the same differences, so they build the same list and the runs are the same b
 """
 
 import math
+from typing import Any, NamedTuple
 
 from .contact import reset_history
 from .geometry import min_image, partner_position, wall_position
@@ -151,7 +152,7 @@ def _candidates(i, pos, top, prm, cell_of, cell_start, cell_disks, nx, ny, buf):
     return n
 
 
-@kernel
+@inlined  # a real call per disk cost 14 % of a thesis-scene rebuild (measured)
 def _candidates_all(i, pos, top, prm, buf):
     """Partners of disk i within d + skin, ascending, into `buf`, by checking every free
     disk above i and every wall disk of a row within reach; returns their count, -1 if `buf`
@@ -264,14 +265,53 @@ def _carry_histories(st, ws, m):
             carry_tangential(tan, p, tan, src[p])
 
 
-@kernel
-def rebuild_list(st, prm, ws):
-    """Rebuild the Verlet list of state `st` in place, carrying over the history of pairs
-    still listed, and count the rebuild.
+class ListState(NamedTuple):
+    """What a list rebuild reads and writes of the state (the fields of SolverState)."""
 
-    `ws` is the run's Workspace. Returns the new pair count, or -1 if the list's capacity is
-    too small (the state is then untouched).
-    """
+    pos: Any
+    top: Any
+    ref_pos: Any
+    pair_i: Any
+    pair_j: Any
+    pair_hist: Any
+    pair_tan: Any
+    counters: Any
+
+
+class ListScratch(NamedTuple):
+    """The workspace arrays of a list rebuild (the fields of Workspace)."""
+
+    list_i: Any
+    list_j: Any
+    list_src: Any
+    cell_start: Any
+    cell_fill: Any
+    cell_of: Any
+    cell_disks: Any
+    candidates: Any
+
+
+@inlined
+def rebuild_list(st, prm, ws):
+    """Rebuild the Verlet list of state `st` (workspace `ws`) in place, carrying over the
+    history of pairs still listed, and count the rebuild. Returns the new pair count, or -1
+    if the list's capacity is too small (the state is then untouched).
+
+    The compiled call passes only the arrays a rebuild uses: a real call copies every array
+    of its arguments, and passing the whole state and workspace took longer than the
+    rebuild of the thesis scene itself (1.0 against 0.5 us a rebuild, measured)."""
+    return _rebuild(
+        ListState(st.pos, st.top, st.ref_pos, st.pair_i, st.pair_j, st.pair_hist, st.pair_tan,
+                  st.counters),
+        prm,
+        ListScratch(ws.list_i, ws.list_j, ws.list_src, ws.cell_start, ws.cell_fill, ws.cell_of,
+                    ws.cell_disks, ws.candidates),
+    )  # fmt: skip
+
+
+@kernel
+def _rebuild(st, prm, ws):
+    """`rebuild_list` on the ListState `st` and the ListScratch `ws`."""
     top = st.top[0]
     by_cells = st.pos.shape[0] > PAIR_SEARCH_MAX_DISKS
     nx = ny = 0

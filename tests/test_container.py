@@ -104,7 +104,7 @@ def test_install_steps_replayed_in_a_fresh_venv(tmp_path):
         "integrate._move_parts-",
         "kernel.prime",
         "collision._collide",
-        "neighbours.rebuild_list",
+        "neighbours._rebuild",
     ):
         assert any(name.startswith(kernel) for name in cached), (kernel, sorted(cached)[:30])
     probe = subprocess.run(
