@@ -30,9 +30,10 @@ def outside_cell(x, y, y_top):
 
 @inlined
 def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part, radius,
-                omega, alpha):  # fmt: skip
+                omega, alpha, frc):  # fmt: skip
     """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `drift`, their velocities (and spins)
-    by a h (the 1988 update), checking each new position in the same pass: into the
+    by a h (the 1988 update, whose accelerations `acc` [m/s^2] are first set here from the
+    forces `frc` [N] and gravity; Verlet passes its a from the step before), checking each new position in the same pass: into the
     records.PART `part` go the sum of the y displacements weighted by mass / m [m], whether
     (with `check_list`) some disk moved more than skin / 2 since the list was built, and the
     first disk not finite or outside the wall rows (the top row at y_top [m]), -1 if none.
@@ -45,7 +46,12 @@ def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list
     dy_sum = 0.0
     far = False
     bad = -1
+    g_d = prm.g_disks
     for i in range(lo, hi):
+        if drift:  # the 1988 step: the accelerations of the forces just evaluated, here
+            inv_m = 1.0 / mass_of(radius, i, prm.mass, prm.d)
+            acc[i, 0] = frc[i, 0] * inv_m
+            acc[i, 1] = frc[i, 1] * inv_m - g_d
         dy = vel[i, 1] * h + acc[i, 1] * hh
         x = wrap(pos[i, 0] + vel[i, 0] * h + acc[i, 0] * hh, period)
         y = pos[i, 1] + dy
@@ -77,7 +83,7 @@ def first_bad_disk(lo, hi, pos, y_top):
 
 @threaded_kernel
 def _move_parts(
-    pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part_sums, radius, omega, alpha
+    pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part_sums, radius, omega, alpha, frc
 ):
     """Move the disks part by part on threads; returns (sum of y displacements [m], stale).
 
@@ -87,7 +93,7 @@ def _move_parts(
     for c in prange(n_parts):
         lo, hi = part_bounds(pos.shape[0], n_parts, c)
         _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list,
-                    part_sums[c], radius, omega, alpha)  # fmt: skip
+                    part_sums[c], radius, omega, alpha, frc)  # fmt: skip
     dy_sum = part_sums[0].dy
     stale = part_sums[0].stale > 0
     for c in range(1, n_parts):
@@ -97,8 +103,9 @@ def _move_parts(
 
 
 @inlined
-def move_bodies(st, prm, h, drift, part_sums):
-    """Advance every body by v h + a h^2 / 2 (and, with `drift`, the disks' velocities by a h).
+def move_bodies(st, prm, h, drift, part_sums, frc):
+    """Advance every body by v h + a h^2 / 2 (and, with `drift`, the disks' velocities by a h,
+    with a found from the forces `frc` [N] in the same pass).
 
     Returns the top block's displacement (dx, dy) [m], the work of gravity on the disks [J]
     and, with a Verlet list, whether some body moved more than skin / 2 since it was built;
@@ -113,13 +120,13 @@ def move_bodies(st, prm, h, drift, part_sums):
     if prm.parts == 1:
         part = part_sums[0]
         _move_disks(0, st.pos.shape[0], st.pos, st.vel, st.acc, st.ref_pos, prm, h, drift,
-                    top.y, prm.verlet_list, part, st.radius, st.omega, st.alpha)  # fmt: skip
+                    top.y, prm.verlet_list, part, st.radius, st.omega, st.alpha, frc)  # fmt: skip
         dy_sum = part.dy
         stale = part.stale > 0
     else:
         dy_sum, stale = _move_parts(st.pos, st.vel, st.acc, st.ref_pos, prm, h, drift, top.y,
                                     prm.verlet_list, part_sums, st.radius, st.omega,
-                                    st.alpha)  # fmt: skip
+                                    st.alpha, frc)  # fmt: skip
     stale = prm.verlet_list and (stale or top_far(top, prm))
     return dx_top, dy_top, -prm.mass * prm.g_disks * dy_sum, stale
 
@@ -193,6 +200,14 @@ def accelerate_disks(st, prm, ws):
 
 
 @inlined
+def accelerate_spins(st, prm, ws):
+    """Angular accelerations of every free disk from the torques `ws.trq` (nothing without
+    friction); the 1988 step finds the disks' accelerations in its move."""
+    g = grains_of(st, ws, 0.0, 0.0)
+    spin_kick(g.omega, g.alpha, g.trq, g.radius, 0, st.pos.shape[0], prm, 0.0, False)
+
+
+@inlined
 def fly(st, prm, t_jump, part_sums):
     """Move every body exactly along its free-flight parabola for t_jump [s].
 
@@ -210,7 +225,7 @@ def fly(st, prm, t_jump, part_sums):
     top.ay = -prm.g
     top.fx = 0.0
     top.fy = 0.0
-    _, _, g_work, stale = move_bodies(st, prm, t_jump, False, part_sums)
+    _, _, g_work, stale = move_bodies(st, prm, t_jump, False, part_sums, st.acc)
     for i in range(st.pos.shape[0]):
         st.vel[i, 1] -= prm.g_disks * t_jump
     top.vy = vy0 - prm.g * t_jump

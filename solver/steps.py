@@ -9,7 +9,7 @@ evaluates them first, at the start of its step, as the thesis's program did.
 from .codes import FAIL_LIST_OVERFLOW, OK
 from .events import check_evaluation, end_step, jump_event, rebuild_or_fail
 from .forces import evaluate_forces
-from .integrate import accelerate_disks, kick_disks, move_bodies, top_acceleration
+from .integrate import accelerate_disks, accelerate_spins, kick_disks, move_bodies, top_acceleration
 from .jit import inlined, kernel
 
 
@@ -35,7 +35,7 @@ def verlet_step(st, prm, ws, info, t_end):
     top = st.top[0]
     fx_old = top.fx
     fy_old = top.fy
-    dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums)
+    dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums, ws.frc)
     if stale:
         status = rebuild_or_fail(st, prm, ws, info, t)
         if status != OK:
@@ -116,16 +116,21 @@ def snoflo1988_step(st, prm, ws, info, t_end):
             return status
     # the last move was a step of dt (or less, at a boundary: friction takes it as dt) made
     # with the accelerations still in st.acc, and the velocities already kicked by them
-    start_of_step_forces(st, prm, ws, prm.dt, -0.5 * prm.dt)
+    evaluate_forces(st, prm, ws, prm.dt, -0.5 * prm.dt)
+    ev = ws.ev[0]
+    accelerate_spins(st, prm, ws)  # the disks' accelerations are found in the move
+    top = st.top[0]
+    top.ay = top_acceleration(ev.fy, prm)
+    top.fx = ev.fx
+    top.fy = ev.fy
     status = check_evaluation(st, ws, info, t)
     if status != OK:
         return status
     jumped, status, h = _jump_or_step(st, prm, ws, info, t, t_end)
     if jumped:
         return status
-    top = st.top[0]
     y_eval = top.y
-    dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(st, prm, h, True, ws.part_sums)
+    dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(st, prm, h, True, ws.part_sums, ws.frc)
     top.vy += top.ay * h
     work = -(top.fx * dx_top + top.fy * dy_top) + g_work
     return end_step(st, prm, ws, info, t, h, t_end, y_eval, work)
