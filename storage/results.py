@@ -69,17 +69,16 @@ def _write_rows(f: h5py.File, start: int, rows: list[dict], profiles: list[dict]
     stop = start + len(rows)
     if not rows:
         return
-    for col in f["intervals"]:
+    # each dataset looked up once: an h5py lookup costs about as much as the write
+    for col, dataset in f["intervals"].items():
         integer = col in INTEGER_COLUMNS
         # rows of an older version lack the measurements added since: undefined there
         missing = -1 if integer else np.nan
         values = [row.get(col, missing) for row in rows]
-        f["intervals"][col][start:stop] = np.array(
-            values, dtype=np.int64 if integer else np.float64
-        )
-    for name in f["profiles"]:
+        dataset[start:stop] = np.array(values, dtype=np.int64 if integer else np.float64)
+    for name, dataset in f["profiles"].items():
         if name != "y_d":
-            f["profiles"][name][start:stop] = np.array([pr[name] for pr in profiles])
+            dataset[start:stop] = np.array([pr[name] for pr in profiles])
 
 
 def _create(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from importlib import metadata
 from pathlib import Path
@@ -13,8 +14,10 @@ from .atomic import atomic_path
 CONFIG_NAME = "config.json"
 
 
+@functools.cache
 def package_version() -> str:
-    """Installed version of the snoflo distribution."""
+    """Installed version of the snoflo distribution (read once a process: parsing the
+    installed metadata takes about 2 ms, and a run records it seven times)."""
     try:
         return metadata.version("snoflo")
     except metadata.PackageNotFoundError:
