@@ -74,8 +74,14 @@ def run_sweeps(client: Client, named: list[tuple[str, dict]]) -> tuple[dict, flo
     started = time.perf_counter()
     ids = {name: client.post("/sweeps", body)["id"] for name, body in named}
     while True:
-        states = [client.get(f"/sweeps/{sid}") for sid in ids.values()]
-        if all(not s["counts"].get("queued") and not s["counts"].get("running") for s in states):
+        # one light request a poll (the list's counts), not one per sweep with every run in
+        # it: the server shares the two cores with the workers
+        listed = client.get(f"/sweeps?limit={len(ids)}")["data"]
+        counts = {s["id"]: s["counts"] for s in listed}
+        if all(
+            sid in counts and not counts[sid].get("queued") and not counts[sid].get("running")
+            for sid in ids.values()
+        ):
             break
         time.sleep(0.2)
     wall = time.perf_counter() - started
