@@ -33,10 +33,11 @@ def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list
                 omega, alpha, frc):  # fmt: skip
     """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `drift`, their velocities (and spins)
     by a h (the 1988 update, whose accelerations `acc` [m/s^2] are first set here from the
-    forces `frc` [N] and gravity; Verlet passes its a from the step before), checking each new position in the same pass: into the
-    records.PART `part` go the sum of the y displacements weighted by mass / m [m], whether
-    (with `check_list`) some disk moved more than skin / 2 since the list was built, and the
-    first disk not finite or outside the wall rows (the top row at y_top [m]), -1 if none.
+    forces `frc` [N] and gravity; Verlet passes its a from the step before), checking each
+    new position in the same pass: into the records.PART `part` go the sum of the y
+    displacements weighted by mass / m [m], whether (with `check_list`) some disk moved more
+    than skin / 2 since the list was built, and the first disk not finite or outside the wall
+    rows (the top row at y_top [m]), -1 if none.
 
     One pass, so that a large scene streams its positions once a move, not three times.
     """
