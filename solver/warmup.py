@@ -12,11 +12,14 @@ from .run import run_config
 def kernels_cached() -> bool:
     """Whether Numba's cache holds a compiled stepping kernel for this machine and source (a
     run then starts at once; otherwise its first call compiles for tens of seconds)."""
-    from .kernel import advance
+    from .kernel import advance_snoflo1988, advance_verlet
 
     try:
         # the index lists the overloads cached for the current source file's stamp
-        return bool(advance._cache._cache_file._load_index())
+        return any(
+            bool(loop._cache._cache_file._load_index())
+            for loop in (advance_verlet, advance_snoflo1988)
+        )
     except Exception:  # a Numba without this layout: say nothing rather than guess
         return True
 

@@ -99,7 +99,8 @@ def test_install_steps_replayed_in_a_fresh_venv(tmp_path):
     cache, venv, env = replay.cache, replay.venv, replay.env
     cached = [p.name for p in cache.rglob("*.nbi")]  # Numba's index files: <module>.<function>-...
     for kernel in (
-        "kernel.advance-",
+        "kernel.advance_verlet-",
+        "kernel.advance_snoflo1988-",
         "forces._evaluate_parts-",
         "integrate._move_parts-",
         "kernel.prime",
