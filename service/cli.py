@@ -10,13 +10,15 @@ from pathlib import Path
 from pydantic import ValidationError
 
 
-def _run_with_progress(job, total_time: float, quiet: bool, run_dir: Path) -> int:
+def _run_with_progress(
+    job, total_time: float, quiet: bool, run_dir: Path, integrator: str | None
+) -> int:
     """Run `job(progress)`, print the summary; exit 3 on a solver failure."""
     from snoflo.solver.failures import SolverFailure
 
     from .progress import RunProgress
 
-    bar = None if quiet else RunProgress(total_time)
+    bar = None if quiet else RunProgress(total_time, integrator=integrator)
     try:
         job(bar)
     except SolverFailure as failure:
@@ -45,6 +47,7 @@ def _cmd_run(args) -> int:
         config.run.duration,
         args.quiet,
         out,
+        config.numerics.integrator,
     )
 
 
@@ -53,9 +56,14 @@ def _cmd_resume(args) -> int:
     from snoflo.storage.runner import resume_directory
 
     run_dir = Path(args.dir)
-    total = args.duration or read_config(run_dir).run.duration
+    stored = read_config(run_dir)
+    total = args.duration or stored.run.duration
     return _run_with_progress(
-        lambda bar: resume_directory(run_dir, args.duration, bar), total, args.quiet, run_dir
+        lambda bar: resume_directory(run_dir, args.duration, bar, stored),
+        total,
+        args.quiet,
+        run_dir,
+        stored.numerics.integrator,
     )
 
 

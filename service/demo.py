@@ -128,7 +128,8 @@ def run_demo(out: Path, data: Path | None, workers: int | None, duration: float,
         request = sweep_request(mode, duration, [t["overburden_pa"] for t in thesis])
         sweep = client.post("/sweeps", request)
         print(f"table-1 sweep {sweep['id']}: {len(sweep['runs'])} runs", file=sys.stderr)
-        final = follow(client, sweep["id"], compile_notice())
+        integrator = MODES[mode]["numerics"]["integrator"]
+        final = follow(client, sweep["id"], compile_notice(integrator=integrator))
         table = client.get(f"/sweeps/{sweep['id']}/table")
         markdown = client.get(f"/sweeps/{sweep['id']}/table?format=markdown", raw=True)
     finally:

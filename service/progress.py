@@ -18,9 +18,9 @@ LINE_EVERY_S = 10.0
 #: seconds between redraws on a terminal
 REDRAW_EVERY_S = 0.5
 #: wall time of compiling one run's kernels with nothing in Numba's cache (measured on two
-#: cores, a run of the thesis scene with an empty NUMBA_CACHE_DIR: 132 s modern, 140 s
-#: faithful; 46 s before friction, partitions, the rheology and the event-driven method)
-COLD_COMPILE_S = 140
+#: cores, a run of the thesis scene with an empty NUMBA_CACHE_DIR: 60 s modern, 61 s
+#: faithful, `snoflo demo` 64 s; 132 and 140 s while one kernel held both integrators' loops)
+COLD_COMPILE_S = 65
 
 
 class LineStream:
@@ -75,12 +75,13 @@ def progress_bar(total: float, bar_format: str, stream=None, **kwargs) -> tqdm:
     )
 
 
-def compile_notice(stream=None) -> float | None:
-    """Say that the kernels are being compiled if Numba's cache does not hold them; the
-    time it was said (for `kernels_ready`), or None if they are cached."""
+def compile_notice(stream=None, integrator: str | None = None) -> float | None:
+    """Say that the kernels are being compiled if Numba's cache does not hold those of
+    `integrator` (None: of either); the time it was said (for `kernels_ready`), or None if
+    they are cached."""
     from snoflo.solver.warmup import kernels_cached
 
-    if kernels_cached():
+    if kernels_cached(integrator):
         return None
     stream = stream or sys.stderr
     stream.write(
@@ -106,10 +107,10 @@ class RunProgress:
 
     FORMAT = "t = {n:.4g}/{total:g} s {percentage:5.1f}% |{bar}| {elapsed}<{remaining}{postfix}"
 
-    def __init__(self, total_time: float, stream=None):
+    def __init__(self, total_time: float, stream=None, integrator: str | None = None):
         self.stream = stream or sys.stderr
         self.total = total_time
-        self.compiling_since = compile_notice(self.stream)
+        self.compiling_since = compile_notice(self.stream, integrator)
         # made at the first report: its clock and ETA start once the kernels are ready, and
         # a resumed run's bar starts where the run stands
         self.bar: tqdm | None = None

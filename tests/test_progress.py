@@ -19,7 +19,7 @@ class Terminal(io.StringIO):
 
 @pytest.fixture
 def cached(monkeypatch):
-    monkeypatch.setattr("snoflo.solver.warmup.kernels_cached", lambda: True)
+    monkeypatch.setattr("snoflo.solver.warmup.kernels_cached", lambda integrator=None: True)
 
 
 def report(bar, n=2000, total=1.0):
@@ -67,7 +67,7 @@ def test_a_sweep_reports_its_counts(cached):
 
 
 def test_the_first_run_says_it_compiles_and_how_long_it_took(monkeypatch):
-    monkeypatch.setattr("snoflo.solver.warmup.kernels_cached", lambda: False)
+    monkeypatch.setattr("snoflo.solver.warmup.kernels_cached", lambda integrator=None: False)
     out = io.StringIO()
     report(RunProgress(1.0, stream=out), n=3)
     lines = out.getvalue().splitlines()
@@ -82,8 +82,12 @@ def test_kernels_cached_tells_a_cold_cache_from_a_warm_one(tmp_path):
     from snoflo.solver.warmup import kernels_cached
 
     run_config(RunConfig.model_validate({"run": {"duration": 1e-4, "interval": 1e-4}}))
-    assert kernels_cached()  # this run's kernels are in the cache now
-    check = "from snoflo.solver.warmup import kernels_cached; print(kernels_cached())"
+    # this run's loop (the default integrator's) is in the cache now
+    assert kernels_cached("verlet") and kernels_cached()
+    check = (
+        "from snoflo.solver.warmup import kernels_cached; "
+        "print(kernels_cached(), kernels_cached('verlet'), kernels_cached('snoflo1988'))"
+    )
     cold = subprocess.run(
         [sys.executable, "-c", check],
         env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)},
@@ -92,4 +96,4 @@ def test_kernels_cached_tells_a_cold_cache_from_a_warm_one(tmp_path):
         cwd=tmp_path,
         timeout=120,
     )
-    assert cold.stdout.strip() == "False", cold.stderr
+    assert cold.stdout.split() == ["False", "False", "False"], cold.stderr
