@@ -91,16 +91,22 @@ def _verlet_forces_and_kick(st, prm, ws, info, t, h, t_end, fx_old, fy_old, dx_t
 
 
 @inlined
-def start_of_step_forces(st, prm, ws, h, half):
-    """Forces and accelerations of every body at the current positions, after a move of
-    h [s] (see solver.forces.evaluate_forces for `half`)."""
-    evaluate_forces(st, prm, ws, h, half)
+def _top_from_evaluation(st, prm, ws):
+    """The top block's force [N] and acceleration [m/s^2] from the evaluation just made."""
     ev = ws.ev[0]
-    accelerate_disks(st, prm, ws)
     top = st.top[0]
     top.ay = top_acceleration(ev.fy, prm)
     top.fx = ev.fx
     top.fy = ev.fy
+
+
+@inlined
+def start_of_step_forces(st, prm, ws, h, half):
+    """Forces and accelerations of every body at the current positions, after a move of
+    h [s] (see solver.forces.evaluate_forces for `half`)."""
+    evaluate_forces(st, prm, ws, h, half)
+    accelerate_disks(st, prm, ws)
+    _top_from_evaluation(st, prm, ws)
 
 
 @inlined
@@ -117,18 +123,15 @@ def snoflo1988_step(st, prm, ws, info, t_end):
     # the last move was a step of dt (or less, at a boundary: friction takes it as dt) made
     # with the accelerations still in st.acc, and the velocities already kicked by them
     evaluate_forces(st, prm, ws, prm.dt, -0.5 * prm.dt)
-    ev = ws.ev[0]
     accelerate_spins(st, prm, ws)  # the disks' accelerations are found in the move
-    top = st.top[0]
-    top.ay = top_acceleration(ev.fy, prm)
-    top.fx = ev.fx
-    top.fy = ev.fy
+    _top_from_evaluation(st, prm, ws)
     status = check_evaluation(st, ws, info, t)
     if status != OK:
         return status
     jumped, status, h = _jump_or_step(st, prm, ws, info, t, t_end)
     if jumped:
         return status
+    top = st.top[0]
     y_eval = top.y
     dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(st, prm, h, True, ws.part_sums, ws.frc)
     top.vy += top.ay * h
