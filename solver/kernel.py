@@ -6,7 +6,7 @@ the model's validity.
 
 import math
 
-from .codes import FAIL_LIST_OVERFLOW, INT_VERLET, OK
+from .codes import FAIL_LIST_OVERFLOW, INT_SNOFLO1988, INT_VERLET, OK
 from .jit import inlined, kernel
 from .neighbours import list_is_stale, rebuild_list
 from .steps import snoflo1988_step, start_of_step_forces, verlet_step
@@ -51,6 +51,10 @@ def advance_snoflo1988(st, prm, ws, info, t_end, max_events):
     return OK
 
 
+#: the compiled time loop of each integrator (codes.INT_*)
+LOOPS = {INT_VERLET: advance_verlet, INT_SNOFLO1988: advance_snoflo1988}
+
+
 def advance(st, prm, ws, info, t_end, max_events):
     """Run state `st` from its clock to t_end [s], or for max_events steps and jumps; returns
     a status code. Every array of `st` is updated in place; on a failure the loop stops where
@@ -61,8 +65,7 @@ def advance(st, prm, ws, info, t_end, max_events):
     One compiled loop per integrator: a run compiles only its own, and a branch between the
     two inside one loop made the 1988 step 12 % slower on the thesis scene (measured).
     """
-    loop = advance_verlet if prm.integrator == INT_VERLET else advance_snoflo1988
-    return loop(st, prm, ws, info, t_end, max_events)
+    return LOOPS[prm.integrator](st, prm, ws, info, t_end, max_events)
 
 
 @kernel

@@ -13,14 +13,14 @@ def kernels_cached(integrator: str | None = None) -> bool:
     """Whether Numba's cache holds the compiled time loop of `integrator` ("verlet",
     "snoflo1988"; None: of either) for this machine and source (a run then starts at once;
     otherwise its first call compiles for about a minute)."""
-    from .kernel import advance_snoflo1988, advance_verlet
+    from .codes import INTEGRATORS
+    from .kernel import LOOPS
 
-    loops = {"verlet": advance_verlet, "snoflo1988": advance_snoflo1988}
     try:
         # the index lists the overloads cached for the current source file's stamp
         return any(
-            bool(loop._cache._cache_file._load_index())
-            for name, loop in loops.items()
+            bool(LOOPS[code]._cache._cache_file._load_index())
+            for name, code in INTEGRATORS.items()
             if integrator in (None, name)
         )
     except Exception:  # a Numba without this layout: say nothing rather than guess
