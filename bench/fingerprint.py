@@ -1,6 +1,7 @@
-"""Every interval value of the thesis scene (both modes, 2/15/40 kPa, 1 s) and of a 10^4-disk
-partitioned run, as exact hex floats: two revisions that must agree bit for bit write equal
-files.
+"""Every interval value of the thesis scene (both modes, 2/15/40 kPa, 1 s), of a 10^4-disk
+partitioned run and of one scene of each extra (friction, sizes, both with the rheology, in
+either integrator; the event-driven method over all pairs and in cells, and a hand-over), as
+exact hex floats: two revisions that must agree bit for bit write equal files.
 
     python -m bench.fingerprint --out FILE          # this checkout
     python -m bench.fingerprint --compare A B       # the scenes and fields that differ
@@ -26,6 +27,32 @@ PARTITIONED = {
     "numerics": {"partitions": 2},
     "run": {"duration": 1e-3, "interval": 2.5e-4},
 }
+#: the extras, each on a small cell: name -> config data
+EXTRAS = {
+    "friction": {"particles": {"friction": 0.4}, "drive": {"overburden": 15000},
+                 "run": {"duration": 0.05, "interval": 0.025}},
+    "polydisperse": {"scene": {"polydispersity": 0.2}, "drive": {"overburden": 15000},
+                     "run": {"duration": 0.05, "interval": 0.025}},
+    "friction-polydisperse-cell": {
+        "scene": {"width": 16, "rows": 12, "cols": 13, "polydispersity": 0.2},
+        "particles": {"friction": 0.4, "restitution": 0.7},
+        "drive": {"overburden": 2000, "shear_speed_d_per_s": 2500},
+        "numerics": {"dt": 2.5e-7}, "run": {"duration": 0.01, "interval": 0.005}},
+    "friction-faithful": {"particles": {"friction": 0.4},
+                          "numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
+                          "run": {"duration": 0.05, "interval": 0.025}},
+    "partitioned-friction": {**PARTITIONED, "particles": {"friction": 0.4},
+                             "scene": {**PARTITIONED["scene"], "cols": 90, "polydispersity": 0.1}},
+    "event-driven": {"drive": {"overburden": 2000, "shear_speed_d_per_s": 10000},
+                     "numerics": {"method": "event_driven"},
+                     "run": {"duration": 0.05, "interval": 0.025}},
+    "event-driven-cells": {"scene": {"width": 12, "rows": 8, "cols": 11, "jitter": 0.02},
+                           "drive": {"overburden": 2000, "shear_speed_d_per_s": 10000},
+                           "numerics": {"method": "event_driven"},
+                           "run": {"duration": 0.02, "interval": 0.01}},
+    "auto": {"drive": {"overburden": 2000, "shear_speed_d_per_s": 8500},
+                      "numerics": {"method": "auto"}, "run": {"duration": 0.05, "interval": 0.025}},
+}  # fmt: skip
 
 
 def scenes():
@@ -37,6 +64,7 @@ def scenes():
             data["run"] = {"duration": 1.0, "interval": 0.25}
             yield f"{mode}-{pressure}", data
     yield "partitioned-1e4", PARTITIONED
+    yield from EXTRAS.items()
 
 
 def _exact(value):
