@@ -68,7 +68,7 @@ def scene_from_config(data: dict):
     sim = Simulation(config)
     d = config.particles.diameter
     n = config.n_free
-    diam = 2 * sim.state.radius if sim.state.radius is not None else np.full(n, d)
+    diam = 2 * sim.state.radius if sim.state.has("radius") else np.full(n, d)
     row = (np.arange(config.scene.width) + 0.5) * d
     top = sim.state.top[0]
     length = config.scene.width * d

@@ -17,8 +17,9 @@ from .codes import (
     OK,
 )
 from .freeflight import image_safe_limit, time_to_contact
+from .grains import has
 from .integrate import fly
-from .jit import inlined, kernel
+from .jit import inlined, internal, kernel, unit
 from .neighbours import rebuild_list
 from .rheology import sample_rheology
 
@@ -110,13 +111,14 @@ def finish_event(st, prm, ws, info, t, h, t_end):
     if t_new - clock.profile_t >= prm.profile_dt:
         weight = t_new - clock.profile_t
         sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h, 0.0, 0.0)
-        sample_rheology(st.rheo, st, prm, weight)
+        if has(st.rheo):
+            sample_rheology(st.rheo, st, prm, weight)
         st.sums[0].profile_t += weight
         clock.profile_t = t_new
     return check_bodies(st, prm, ws, info, t_new)
 
 
-@inlined
+@unit
 def rebuild_or_fail(st, prm, ws, info, t):
     """Rebuild the Verlet list; OK, or the overflow failure (the run then grows the list)."""
     if rebuild_list(st, prm, ws) < 0:
@@ -138,7 +140,7 @@ def check_evaluation(st, ws, info, t):
     return OK
 
 
-@inlined
+@unit
 def end_step(st, prm, ws, info, t, h, t_end, y_eval, work):
     """Count a fixed step of length h [s], add it to the interval's sums, check it."""
     ev = ws.ev[0]
@@ -184,8 +186,8 @@ def _jump_horizon(vel, top, prm):
     return 2.0 * budget / (vmax + math.sqrt(vmax * vmax + 2.0 * g * budget))
 
 
-@kernel
-def _try_jump(st, prm, remaining, part_sums, loop):
+@internal
+def _try_jump(st, prm, remaining, part_sums, loop, threads):
     """Jump if the next contact is at least a step away (or beyond the boundary).
 
     Returns (jump length [s], 0 if none; the largest relative speed at the jump [m/s]).
@@ -194,7 +196,7 @@ def _try_jump(st, prm, remaining, part_sums, loop):
     t_jump, v_rel = time_to_contact(st, prm, limit, not prm.verlet_list)
     if t_jump < prm.dt and t_jump < remaining:
         return 0.0, 0.0
-    y_integral, g_work, stale = fly(st, prm, t_jump, part_sums)
+    y_integral, g_work, stale = fly(st, prm, t_jump, part_sums, threads)
     loop[0].stale = stale
     sums = st.sums[0]
     sums.time += t_jump
@@ -204,7 +206,7 @@ def _try_jump(st, prm, remaining, part_sums, loop):
     return t_jump, v_rel
 
 
-@inlined
+@unit
 def jump_event(st, prm, ws, info, t, t_end):
     """A free-flight jump, when no pair overlaps and the next contact is a step away or more.
 
@@ -217,7 +219,7 @@ def jump_event(st, prm, ws, info, t, t_end):
         if status != OK:
             return True, status
     # a real call passes every array of its arguments: of the workspace, only what it uses
-    t_jump, v_rel = _try_jump(st, prm, t_end - t, ws.part_sums, ws.loop)
+    t_jump, v_rel = _try_jump(st, prm, t_end - t, ws.part_sums, ws.loop, ws.threads)
     if t_jump == 0.0:
         return False, OK
     ws.loop[0].jump_limit = v_rel * prm.dt * 1.01 + 1e-12 * prm.d

@@ -31,7 +31,7 @@ from .grains import (
     tangential_energy,
     tangential_force,
 )
-from .jit import inlined, kernel, threaded_kernel
+from .jit import inlined, internal, kernel, threaded_kernel, threads_only, unit
 
 
 @inlined
@@ -131,7 +131,7 @@ def _spill(spill, j, fx, fy, counted, overlapping):
     spill.overlap = overlapping
 
 
-@inlined
+@unit
 def _evaluate_part(
     c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
     g,
@@ -193,7 +193,7 @@ def _evaluate_part(
             onsets)  # fmt: skip
 
 
-@kernel
+@internal
 def _evaluate_part_call(
     c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
     g,
@@ -318,6 +318,9 @@ def _evaluate_parts(st, prm, ws, g):
     _flag_walls(n_free, counts, parts[0])
 
 
+_evaluate_on_threads = threads_only(_evaluate_parts)
+
+
 @inlined
 def evaluate_forces(st, prm, ws, h, half):
     """Fill `ws.frc` (N, 2) [N] with the contact forces on the free disks (and, with friction,
@@ -333,7 +336,7 @@ def evaluate_forces(st, prm, ws, h, half):
         _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
                        prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0], g)  # fmt: skip
     else:
-        _evaluate_parts(st, prm, ws, g)
+        _evaluate_on_threads(ws.threads, st, prm, ws, g)
         _combine_parts(ws.parts, ws.ev[0])
 
 
@@ -351,4 +354,5 @@ def stored_elastic_energy(st, prm):
             _, _, k2, _ = pair_law(st.radius, pair_i[p], pair_j[p], n_free, prm.d, prm.k1,
                                    prm.k2, prm.k_t)  # fmt: skip
             total += f * f / (2.0 * k2)
-    return total + tangential_energy(st.pair_tan, pair_i, pair_j, st.radius, n_free, n_pairs, prm)
+    return total + tangential_energy(st.pair_tan, st.omega, pair_i, pair_j, st.radius, n_free,
+                                     n_pairs, prm)  # fmt: skip

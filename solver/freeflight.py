@@ -14,7 +14,7 @@ import math
 
 from .geometry import min_image, partner_position
 from .grains import contact_distance
-from .jit import inlined, kernel
+from .jit import inlined, kernel, unit
 
 _ADVANCE_ITERATIONS = 64
 
@@ -69,7 +69,7 @@ def body_motion(j, vel, n_free, prm, top):
     return prm.u, top.vy, -prm.g
 
 
-@inlined
+@unit
 def time_to_contact(st, prm, t_limit, periodic_images):
     """Largest safe free-flight time <= t_limit [s] over the listed pairs of state `st`.
 

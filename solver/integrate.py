@@ -17,7 +17,7 @@ from numba import prange
 from .forces import part_bounds
 from .geometry import wrap
 from .grains import grains_of, mass_of, mass_weighted, spin_drift, spin_free, spin_kick
-from .jit import inlined, threaded_kernel
+from .jit import inlined, threaded_kernel, threads_only, unit
 from .neighbours import moved_far, top_far
 
 
@@ -103,14 +103,18 @@ def _move_parts(
     return dy_sum, stale
 
 
-@inlined
-def move_bodies(st, prm, h, drift, part_sums, frc):
+_move_on_threads = threads_only(_move_parts, (0.0, False))
+
+
+@unit
+def move_bodies(st, prm, h, drift, part_sums, frc, threads):
     """Advance every body by v h + a h^2 / 2 (and, with `drift`, the disks' velocities by a h,
     with a found from the forces `frc` [N] in the same pass).
 
     Returns the top block's displacement (dx, dy) [m], the work of gravity on the disks [J]
     and, with a Verlet list, whether some body moved more than skin / 2 since it was built;
     each part's first bad disk is noted in `part_sums` (see solver.events.check_bodies).
+    `threads`: the workspace's marker of a scene of several parts.
     """
     top = st.top[0]
     dx_top = prm.u * h
@@ -125,9 +129,9 @@ def move_bodies(st, prm, h, drift, part_sums, frc):
         dy_sum = part.dy
         stale = part.stale > 0
     else:
-        dy_sum, stale = _move_parts(st.pos, st.vel, st.acc, st.ref_pos, prm, h, drift, top.y,
-                                    prm.verlet_list, part_sums, st.radius, st.omega,
-                                    st.alpha, frc)  # fmt: skip
+        dy_sum, stale = _move_on_threads(threads, st.pos, st.vel, st.acc, st.ref_pos, prm, h,
+                                         drift, top.y, prm.verlet_list, part_sums, st.radius,
+                                         st.omega, st.alpha, frc)  # fmt: skip
     stale = prm.verlet_list and (stale or top_far(top, prm))
     return dx_top, dy_top, -prm.mass * prm.g_disks * dy_sum, stale
 
@@ -161,14 +165,17 @@ def _kick_parts(vel, acc, frc, prm, h, g):
         _kick_disks(lo, hi, vel, acc, frc, prm, h, g)
 
 
-@inlined
+_kick_on_threads = threads_only(_kick_parts)
+
+
+@unit
 def kick_disks(st, prm, ws, h):
     """Second half-kick of every free disk with the new forces `ws.frc` [N] (and torques)."""
     g = grains_of(st, ws, h, 0.0)
     if prm.parts == 1:
         _kick_disks(0, st.pos.shape[0], st.vel, st.acc, ws.frc, prm, h, g)
     else:
-        _kick_parts(st.vel, st.acc, ws.frc, prm, h, g)
+        _kick_on_threads(ws.threads, st.vel, st.acc, ws.frc, prm, h, g)
 
 
 @inlined
@@ -190,14 +197,17 @@ def _accelerate_parts(acc, frc, prm, g):
         _accelerate_disks(lo, hi, acc, frc, prm, g)
 
 
-@inlined
+_accelerate_on_threads = threads_only(_accelerate_parts)
+
+
+@unit
 def accelerate_disks(st, prm, ws):
     """Accelerations of every free disk from the forces `ws.frc` [N] and gravity."""
     g = grains_of(st, ws, 0.0, 0.0)
     if prm.parts == 1:
         _accelerate_disks(0, st.pos.shape[0], st.acc, ws.frc, prm, g)
     else:
-        _accelerate_parts(st.acc, ws.frc, prm, g)
+        _accelerate_on_threads(ws.threads, st.acc, ws.frc, prm, g)
 
 
 @inlined
@@ -209,7 +219,7 @@ def accelerate_spins(st, prm, ws):
 
 
 @inlined
-def fly(st, prm, t_jump, part_sums):
+def fly(st, prm, t_jump, part_sums, threads):
     """Move every body exactly along its free-flight parabola for t_jump [s].
 
     Returns the integral of y_top over the jump [m s], the work of gravity on the disks [J]
@@ -226,7 +236,7 @@ def fly(st, prm, t_jump, part_sums):
     top.ay = -prm.g
     top.fx = 0.0
     top.fy = 0.0
-    _, _, g_work, stale = move_bodies(st, prm, t_jump, False, part_sums, st.acc)
+    _, _, g_work, stale = move_bodies(st, prm, t_jump, False, part_sums, st.acc, threads)
     for i in range(st.pos.shape[0]):
         st.vel[i, 1] -= prm.g_disks * t_jump
     top.vy = vy0 - prm.g * t_jump

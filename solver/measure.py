@@ -16,7 +16,7 @@ from .params import Params
 def kinetic_energy(state, prm: Params) -> float:
     """Kinetic energy of the free disks, with their rotation where they spin [J]."""
     vel = state.vel
-    if state.radius is None:
+    if not state.has("radius"):
         translation = 0.5 * prm.mass * float(np.sum(vel * vel))
         mass = np.full(len(vel), prm.mass)
         radius = np.full(len(vel), 0.5 * prm.d)
@@ -24,7 +24,7 @@ def kinetic_energy(state, prm: Params) -> float:
         radius = state.radius
         mass = prm.mass * (2.0 * radius / prm.d) ** 2
         translation = 0.5 * float(np.sum(mass * np.sum(vel * vel, axis=1)))
-    if state.omega is None:
+    if not state.has("omega"):
         return translation
     inertia = INERTIA_FACTOR * mass * radius * radius
     return translation + 0.5 * float(np.sum(inertia * state.omega * state.omega))

@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 from .contact import reset_history
 from .geometry import min_image, partner_position, wall_position
 from .grains import carry_tangential
-from .jit import inlined, kernel
+from .jit import inlined, internal, kernel, unit
 
 #: free disks up to which a Verlet list is searched pair by pair: on the nine-disk thesis
 #: scene that takes two thirds of the cell search's time, the two are even at about 16
@@ -69,7 +69,7 @@ def _take_within(buf, n, j, dx, dy, reach2):
     return n
 
 
-@kernel
+@internal
 def _insertion_sort(buf, n):
     for a in range(1, n):
         v = buf[a]
@@ -183,7 +183,7 @@ def _candidates_all(i, pos, top, prm, buf):
     return n
 
 
-@inlined
+@unit
 def _sort_into_cells(pos, top, prm, ws):
     """Bin the disks into cells of side >= d + skin up to the top row; returns (nx, ny)."""
     n_free = pos.shape[0]
@@ -209,7 +209,7 @@ def _sort_into_cells(pos, top, prm, ws):
     return nx, ny
 
 
-@inlined
+@unit
 def _build_list(st, prm, ws, by_cells, nx, ny):
     """The new list into ws.list_i and ws.list_j, and into ws.list_src the old entry of each
     pair already listed (-1 for a new pair); returns its length, -1 if it does not fit.
@@ -309,7 +309,7 @@ def rebuild_list(st, prm, ws):
     )  # fmt: skip
 
 
-@kernel
+@internal
 def _rebuild(st, prm, ws):
     """`rebuild_list` on the ListState `st` and the ListScratch `ws`."""
     top = st.top[0]

@@ -17,7 +17,7 @@ the mean vx across the layer), I = shear rate * mean diameter * sqrt(rho / P) wi
 material's areal density m / (pi d^2 / 4), the solid fraction, the coordination number
 (contacts per disk) and the share of contacts at the Coulomb limit.
 
-A run without `run.rheology` has no `rheo` array and its sampling compiles to nothing.
+A run without `run.rheology` has a `rheo` array of length 0 and samples nothing.
 """
 
 from __future__ import annotations
@@ -25,44 +25,27 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba.core import types
-from numba.extending import overload
 
 from .geometry import min_image, partner_position
-from .grains import contact_distance, mass_of, pair_law, radius_of
-from .jit import inlined
+from .grains import contact_distance, has, mass_of, pair_law, radius_of
+from .jit import inlined, internal
 from .outputs import RHEOLOGY_MEASUREMENTS
 
 #: a contact counts as sliding when |F_t| is this close to mu_p F_n
 SLIDING_TOLERANCE = 1e-9
 
 
-def _none(value) -> bool:
-    return isinstance(value, types.NoneType)
-
-
+@inlined
 def spin_of(omega, i):
     """Angular velocity of free disk i [rad/s] (0 for smooth disks)."""
-    raise NotImplementedError("compiled only")
+    return omega[i] if has(omega) else 0.0
 
 
-@overload(spin_of)
-def _spin_of(omega, i):
-    if _none(omega):
-        return lambda omega, i: 0.0
-    return lambda omega, i: omega[i]
-
-
-def tangential_now(tan, p, kt):
-    """The tangential force of listed pair p at the last evaluation, -k_t xi [N]."""
-    raise NotImplementedError("compiled only")
-
-
-@overload(tangential_now)
-def _tangential_now(tan, p, kt):
-    if _none(tan):
-        return lambda tan, p, kt: 0.0
-    return lambda tan, p, kt: -kt * tan[p]
+@inlined
+def tangential_now(tan, omega, p, kt):
+    """The tangential force of listed pair p at the last evaluation, -k_t xi [N] (0 for
+    smooth disks)."""
+    return -kt * tan[p] if has(omega) else 0.0
 
 
 @inlined
@@ -72,7 +55,7 @@ def _bin(y, bin_h, n_bins):
     return b if 0 <= b < n_bins else -1
 
 
-@inlined
+@internal
 def _sample_disks(rheo, st, prm, weight):
     """Each disk's mass moments, area and spin into the bin of its centre."""
     pos, vel = st.pos, st.vel
@@ -96,7 +79,7 @@ def _sample_disks(rheo, st, prm, weight):
         q.spin += spin_of(st.omega, i) * weight
 
 
-@inlined
+@internal
 def _sample_contacts(rheo, st, prm, weight):
     """Each contact's f l (and whether it slides) into the bin of its contact point, and a
     bond to the bin of each of its free disks."""
@@ -120,7 +103,7 @@ def _sample_contacts(rheo, st, prm, weight):
         nx = dx / s
         ny = dy / s
         _, _, _, kt = pair_law(st.radius, i, j, n_free, prm.d, prm.k1, prm.k2, prm.k_t)
-        ft = tangential_now(st.pair_tan, p, kt)
+        ft = tangential_now(st.pair_tan, st.omega, p, kt)
         fx = fn * nx - ft * ny  # on j
         fy = fn * ny + ft * nx
         b = _bin(pos[i, 1] + radius_of(st.radius, i, prm.d) * ny, prm.bin_h, n_bins)
@@ -140,21 +123,12 @@ def _sample_contacts(rheo, st, prm, weight):
                     rheo[bk].bonds += weight
 
 
+@internal
 def sample_rheology(rheo, st, prm, weight):
-    """Add the state's disks and contacts, weighted by `weight` [s], to the bins of `rheo`."""
-    raise NotImplementedError("compiled only")
-
-
-@overload(sample_rheology)
-def _sample_rheology(rheo, st, prm, weight):
-    if _none(rheo):
-        return lambda rheo, st, prm, weight: None
-
-    def sample(rheo, st, prm, weight):
-        _sample_disks(rheo, st, prm, weight)
-        _sample_contacts(rheo, st, prm, weight)
-
-    return sample
+    """Add the state's disks and contacts, weighted by `weight` [s], to the bins of `rheo`
+    (a real call: it runs once a profile sample, not once a step)."""
+    _sample_disks(rheo, st, prm, weight)
+    _sample_contacts(rheo, st, prm, weight)
 
 
 def _ratio(num: float, den: float) -> float:

@@ -48,7 +48,7 @@ def _grown(state: SolverState) -> SolverState:
     grown = state._replace(
         pair_i=pad(state.pair_i), pair_j=pad(state.pair_j), pair_hist=pad(state.pair_hist)
     )
-    if state.pair_tan is not None:
+    if state.has("pair_tan"):
         grown = grown._replace(pair_tan=pad(state.pair_tan))
     return grown
 
@@ -90,7 +90,7 @@ class Simulation:
         self.state: SolverState = initial_state(config) if state is None else state
         self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
         self.events: EventDriven | None = None
-        if self.state.guard is not None:
+        if self.state.event_driven:
             self.events = EventDriven(config, self.state, self.params)
         elif fresh:
             self.prime()
@@ -146,7 +146,7 @@ class Simulation:
                 self._hand_over(thrown)
             elif code != OK:
                 raise describe(code, info[0], self.config, hard_disks=True)
-            elif progress is not None and self.state.guard is not None:
+            elif progress is not None and self.state.event_driven:
                 progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
             code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
@@ -198,8 +198,7 @@ class Simulation:
         rec.intervals.append(out)
         s.sums.fill(0)
         s.profile.fill(0)
-        if s.rheo is not None:
-            s.rheo.fill(0)
+        s.rheo.fill(0)
         rec.interval_start = self.time
         rec.start_energy = (ke, el)
         return out
@@ -207,9 +206,9 @@ class Simulation:
     def _add_rheology(self, row: dict, profiles: dict) -> None:
         """The central layer's rheology of the open interval into its row and profiles."""
         s, prm = self.state, self.params
-        if s.rheo is None:
+        if not s.has("rheo"):
             return
-        mean_d = prm.d if s.radius is None else 2.0 * float(np.mean(s.radius))
+        mean_d = 2.0 * float(np.mean(s.radius)) if s.has("radius") else prm.d
         scalars, extra = central_layer(
             s.rheo,
             prm,
@@ -220,7 +219,7 @@ class Simulation:
         )
         row.update(scalars)
         area_fraction = extra.pop("solid_fraction")
-        if s.radius is not None:  # disks of many sizes: their own areas, not pi d^2 / 4
+        if s.has("radius"):  # disks of many sizes: their own areas, not pi d^2 / 4
             profiles["solid_fraction"] = area_fraction
         profiles.update(extra)
 

@@ -19,6 +19,12 @@ from .config import RunConfig
 PAIR_DTYPE = np.int32
 #: pair-list capacity per free disk for a Verlet list, before it has to grow
 LIST_SLOTS_PER_DISK = 4
+#: the fields only some scenes use: of length 0 where unused, so that every scene's state has
+#: the same types and one compiled loop serves them all
+OPTIONAL = ("radius", "omega", "alpha", "pair_tan", "rheo", "last_collision", "guard")
+_NO_FLOATS = np.zeros(0)
+_NO_RHEO = np.zeros(0, dtype=rec.RHEO)
+_NO_GUARD = np.zeros(0, dtype=rec.GUARD)
 
 
 class SolverState(NamedTuple):
@@ -36,23 +42,32 @@ class SolverState(NamedTuple):
     ref_pos: np.ndarray  #: (N, 2) centres when the Verlet list was built [m]
     sums: np.ndarray  #: (1,) records.SUMS of the current averaging interval
     profile: np.ndarray  #: (B,) records.PROFILE, y-profile sums of the current interval
-    # what only some scenes have (None otherwise: see solver.grains)
-    radius: np.ndarray | None = None  #: (N,) free-disk radii [m] (size dispersity)
-    omega: np.ndarray | None = None  #: (N,) angular velocities [rad/s] (friction)
-    alpha: np.ndarray | None = None  #: (N,) angular accelerations [rad/s^2] (friction)
-    pair_tan: np.ndarray | None = None  #: (P,) tangential stretch of each listed pair [m]
-    rheo: np.ndarray | None = None  #: (B,) records.RHEO of the interval (run.rheology)
+    # what only some scenes have (OPTIONAL: length 0 otherwise, see solver.grains)
+    radius: np.ndarray = _NO_FLOATS  #: (N,) free-disk radii [m] (size dispersity)
+    omega: np.ndarray = _NO_FLOATS  #: (N,) angular velocities [rad/s] (friction)
+    alpha: np.ndarray = _NO_FLOATS  #: (N,) angular accelerations [rad/s^2] (friction)
+    pair_tan: np.ndarray = _NO_FLOATS  #: (P,) tangential stretch of each listed pair [m]
+    rheo: np.ndarray = _NO_RHEO  #: (B,) records.RHEO of the interval (run.rheology)
     # the event-driven method's own (solver.eventdriven)
-    last_collision: np.ndarray | None = None  #: (N,) time of each disk's last collision [s]
-    guard: np.ndarray | None = None  #: (1,) records.GUARD, the collapse guard's window
+    last_collision: np.ndarray = _NO_FLOATS  #: (N,) time of each disk's last collision [s]
+    guard: np.ndarray = _NO_GUARD  #: (1,) records.GUARD, the collapse guard's window
 
     def copy(self) -> SolverState:
         """A deep copy (the kernels change arrays in place)."""
-        return SolverState(*(None if a is None else a.copy() for a in self))  # type: ignore[arg-type]
+        return SolverState(*(a.copy() for a in self))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The state's arrays by name, without the fields this scene does not have."""
-        return {name: a for name, a in self._asdict().items() if a is not None}
+        """The state's arrays by name, without the optional fields this scene does not have."""
+        return {name: a for name, a in self._asdict().items() if len(a) or name not in OPTIONAL}
+
+    def has(self, name: str) -> bool:
+        """Whether the scene carries the optional field `name` (OPTIONAL)."""
+        return len(getattr(self, name)) > 0
+
+    @property
+    def event_driven(self) -> bool:
+        """Whether the state is the event-driven method's (it has the collapse guard)."""
+        return self.has("guard")
 
     @property
     def time(self) -> float:
@@ -200,7 +215,7 @@ def event_driven_state(state: SolverState) -> SolverState:
 
 def soft_state(state: SolverState) -> SolverState:
     """`state` without the event-driven method's records (a hand-over to the soft method)."""
-    return state._replace(last_collision=None, guard=None)
+    return state._replace(last_collision=_NO_FLOATS, guard=_NO_GUARD)
 
 
 def _upgraded(old: np.ndarray, dtype: np.dtype) -> np.ndarray:

@@ -10,7 +10,7 @@ from .codes import FAIL_LIST_OVERFLOW, OK
 from .events import check_evaluation, end_step, jump_event, rebuild_or_fail
 from .forces import evaluate_forces
 from .integrate import accelerate_disks, accelerate_spins, kick_disks, move_bodies, top_acceleration
-from .jit import inlined, kernel
+from .jit import inlined, internal, kernel
 
 
 @inlined
@@ -35,7 +35,7 @@ def verlet_step(st, prm, ws, info, t_end):
     top = st.top[0]
     fx_old = top.fx
     fy_old = top.fy
-    dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums, ws.frc)
+    dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums, ws.frc, ws.threads)
     if stale:
         status = rebuild_or_fail(st, prm, ws, info, t)
         if status != OK:
@@ -46,7 +46,7 @@ def verlet_step(st, prm, ws, info, t_end):
                                    dy_top, g_work)  # fmt: skip
 
 
-@kernel
+@internal
 def _keep_pending(pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work):
     """Note a Verlet step stopped after its move (a real call: the path is cold)."""
     p = pending[0]
@@ -133,7 +133,9 @@ def snoflo1988_step(st, prm, ws, info, t_end):
         return status
     top = st.top[0]
     y_eval = top.y
-    dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(st, prm, h, True, ws.part_sums, ws.frc)
+    dx_top, dy_top, g_work, ws.loop[0].stale = move_bodies(
+        st, prm, h, True, ws.part_sums, ws.frc, ws.threads
+    )
     top.vy += top.ay * h
     work = -(top.fx * dx_top + top.fy * dy_top) + g_work
     return end_step(st, prm, ws, info, t, h, t_end, y_eval, work)

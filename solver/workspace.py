@@ -39,8 +39,11 @@ class Workspace(NamedTuple):
     cell_of: np.ndarray  #: (N,) int64 cell of each disk
     cell_disks: np.ndarray  #: (N,) int64 disks sorted by cell
     candidates: np.ndarray  #: (MAX_CANDIDATES,) int64 partners of one disk
-    trq: np.ndarray | None  #: (N,) torques [N m] (friction only)
-    spill_trq: np.ndarray | None  #: (P,) torques spilled onto higher parts [N m] (friction, R > 1)
+    trq: np.ndarray  #: (N,) torques [N m] (friction only, else (0,))
+    spill_trq: np.ndarray  #: (P,) torques spilled onto higher parts [N m] (friction, R > 1)
+    #: None with one part; with several, a (0,) array, so that only such scenes compile the
+    #: threaded kernels (solver.jit.threads_only)
+    threads: np.ndarray | None
 
 
 def max_cells(prm: Params) -> int:
@@ -79,6 +82,7 @@ def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
         cell_of=np.zeros(n_free, dtype=np.int64),
         cell_disks=np.zeros(n_free, dtype=np.int64),
         candidates=np.zeros(MAX_CANDIDATES, dtype=np.int64),
-        trq=np.zeros(n_free) if rough else None,
-        spill_trq=np.zeros(spill) if rough else None,
+        trq=np.zeros(n_free if rough else 0),
+        spill_trq=np.zeros(spill if rough else 0),
+        threads=np.zeros(0) if prm.parts > 1 else None,
     )

@@ -51,10 +51,10 @@ class _DirectoryRun:
         self.results: ResultsFile | None = None  # opened on the writer thread
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.snapshots:
-            radius = self.sim.state.radius
+            state = self.sim.state
             self.trajectory = TrajectoryWriter(
                 run_dir, config.n_free, config.scene.width, package_version(), self.frames,
-                None if radius is None else 2.0 * radius,
+                2.0 * state.radius if state.has("radius") else None,
             )  # fmt: skip
             if ckpt is None:
                 self._snapshot()

@@ -182,7 +182,7 @@ def test_hard_disks_in_cells_list_no_pairs_and_hand_over_to_soft_ones():
     assert len(sim.state.pair_i) == 0
     record = sim.run()
     assert record.handover is not None and record.handover["cause"] == "forced_elastic"
-    assert sim.state.guard is None and sim.state.n_pairs > 0
+    assert not sim.state.event_driven and sim.state.n_pairs > 0
     shares = [iv["measurements"]["event_driven_fraction"] for iv in record.intervals]
     assert shares[-1] == 0.0 and 0.0 < max(shares)
     for iv in record.intervals:

@@ -196,7 +196,7 @@ def test_auto_hands_over_to_soft_and_says_so():
     record = sim.run()
     assert record.handover is not None
     assert record.handover["cause"] == "forced_elastic"
-    assert sim.state.guard is None
+    assert not sim.state.event_driven
     shares = [iv["measurements"]["event_driven_fraction"] for iv in record.intervals]
     assert shares[-1] == 0.0 and 0.0 < max(shares)
     t_h = record.handover["time"]
@@ -306,7 +306,7 @@ def test_a_hand_over_is_kept_in_checkpoints_results_and_resumes_bit_for_bit(tmp_
     whole = Simulation(config)
     whole.run()
     part = _stopped_after(config, 3)
-    assert part.record.handover is not None and part.state.guard is None
+    assert part.record.handover is not None and not part.state.event_driven
     resumed = _resumed(config, part)
     resumed.run()
     for name, a in whole.state.arrays().items():

@@ -37,12 +37,13 @@ def _push(prm, fn, speed, h, steps):
     acc = np.zeros((1, 2))
     top = np.zeros(1, dtype=rec.TOP)[0]
     out = np.zeros((steps, 3))
+    sizes = np.zeros(0)  # disks of one size
     for k in range(steps):
         _, _, ft, lost = tangential_force(
             tan,
             omega,
             alpha,
-            None,
+            sizes,
             0,
             0,
             1,
@@ -169,13 +170,14 @@ def test_sizes_are_drawn_from_the_seed_and_start_apart():
 def test_a_run_that_needs_none_of_it_carries_none_of_it(tmp_path):
     smooth = Simulation(RunConfig.model_validate({"run": RUN}))
     st, ws = smooth.state, smooth.workspace
-    assert st.radius is None and st.omega is None and st.alpha is None and st.pair_tan is None
-    assert ws.trq is None and ws.spill_trq is None
+    for name in ("radius", "omega", "alpha", "pair_tan", "rheo"):
+        assert getattr(st, name).size == 0 and not st.has(name), name
+    assert ws.trq.size == 0 and ws.spill_trq.size == 0
     run_to_directory(RunConfig.model_validate({"run": RUN}), tmp_path / "smooth")
     with h5py.File(checkpoint_paths(tmp_path / "smooth")[0][1]) as f:
         assert set(f["state"]) == set(st.arrays()) and "omega" not in f["state"]
     rough = Simulation(RunConfig.model_validate({**ROUGH, "run": RUN}))
-    assert rough.state.radius is None and rough.state.omega is not None
+    assert not rough.state.has("radius") and rough.state.has("omega")
     # the defaults leave the hash of a stored config as it was
     assert "friction" not in RunConfig.model_validate({}).canonical
     assert "friction" in RunConfig.model_validate(ROUGH).canonical

@@ -112,12 +112,9 @@ def test_every_state_array_round_trips(tmp_path, extra):
     assert back.state._fields == SolverState._fields
     for name, x in sim.state._asdict().items():
         y = getattr(back.state, name)
-        if x is None:  # a field this scene does not have stays absent
-            assert y is None, name
-            continue
         assert x.dtype == y.dtype and x.shape == y.shape
         np.testing.assert_array_equal(x, y, err_msg=name)
-    assert (sim.state.omega is None) == (not extra)
+    assert sim.state.has("omega") == bool(extra)
     assert back.record.interval_start == sim.record.interval_start
     assert back.record.start_energy == sim.record.start_energy
     got, want = back.record.intervals[0]["measurements"], sim.record.intervals[0]["measurements"]

@@ -7,7 +7,7 @@ machine and after every rebuild. A body's entry changes in place (its slot is kn
 changing one prediction costs O(log N) and no stale entries pile up.
 """
 
-from ..jit import inlined
+from ..jit import inlined, unit
 
 
 @inlined
@@ -52,7 +52,7 @@ def _sift_down(time, heap, slot, k):
         k = first
 
 
-@inlined
+@unit
 def build_calendar(time, heap, slot):
     """Order every body of `time` into `heap` and `slot` (O(N)): a fresh run or a resume
     rebuilds the calendar from the predicted times alone."""
@@ -64,7 +64,7 @@ def build_calendar(time, heap, slot):
         _sift_down(time, heap, slot, k)
 
 
-@inlined
+@unit
 def reschedule(time, heap, slot, b, t):
     """Set body b's next event to t [s] and restore the order."""
     old = time[b]

@@ -27,7 +27,7 @@ from ..codes import FAIL_LEFT_CELL, OK
 from ..events import bad_disk_failure, block_failure, fail
 from ..geometry import min_image, wrap
 from ..integrate import first_bad_disk, outside_cell
-from ..jit import inlined, kernel
+from ..jit import inlined, kernel, unit
 from .calendar import build_calendar, next_event, reschedule
 from .cells import cross, crossing, disk_at, fill_grid, fly_disk, sample_lazy
 from .collide import BLOCK, FLOOR, FREE
@@ -180,7 +180,7 @@ def _block_touch(st, prm, cc, i, t, best):
     return best, NO_EVENT, -1
 
 
-@inlined
+@unit
 def _predict(st, prm, cc, grid, i, t, t_end):
     """Disk i's next event after t [s] (it is flown to t), into the calendar."""
     x, y, vx, vy = st.pos[i, 0], st.pos[i, 1], st.vel[i, 0], st.vel[i, 1]
@@ -222,7 +222,7 @@ def _stale(cc, i):
     return False
 
 
-@inlined
+@unit
 def _collide(st, prm, ep, i, kind, w, t):
     """Collide disk i with its partner (free disk w, floor disk w or block disk w), all at
     t [s], if they approach; returns (collided, forced elastic)."""
@@ -247,7 +247,7 @@ def _collide(st, prm, ep, i, kind, w, t):
     return collide_bodies(st, prm, ep, i, w, partner, rx, ry, vxj, vyj, last_j, t)
 
 
-@inlined
+@unit
 def _sample_until(st, prm, cc, t_next):
     """The profile samples due up to t_next [s], of the disks on their own clocks."""
     clock = st.clock[0]
@@ -261,7 +261,7 @@ def _sample_until(st, prm, cc, t_next):
         t_sample = t_sample + prm.profile_dt
 
 
-@inlined
+@unit
 def _start(st, prm, cc, grid, t, t_end):
     """Every disk on the common clock t [s], in its cell, with its next event."""
     n = st.pos.shape[0]
@@ -277,7 +277,7 @@ def _start(st, prm, cc, grid, t, t_end):
         _predict(st, prm, cc, grid, i, t, t_end)
 
 
-@inlined
+@unit
 def _synchronise(st, prm, cc, t, t_start):
     """Every body flown to t [s], the clock and the call's time in the sums."""
     for i in range(st.pos.shape[0]):
@@ -304,7 +304,7 @@ def _finish(st, prm, cc, info, t, t_start):
     return bad_disk_failure(st, info, bad, t)
 
 
-@inlined
+@unit
 def _collision_event(st, prm, ep, cc, grid, info, i, kind, t, t_end):
     """Disk i's collision of `kind` at t [s] (i is flown there): the partner flown too, the
     impulse, the participants' counts and next events, the guard; returns a status code."""

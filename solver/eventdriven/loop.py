@@ -23,7 +23,7 @@ from ..events import check_bodies, fail, sample_profile
 from ..freeflight import fastest_x_speed
 from ..geometry import min_image, partner_position
 from ..integrate import fly
-from ..jit import inlined, kernel
+from ..jit import inlined, kernel, unit
 from .calendar import build_calendar, earliest, next_event, reschedule
 from .collide import BLOCK, FLOOR, FREE, collide_pair, restitution
 from .pairs import pair_contact_time
@@ -45,7 +45,7 @@ def _horizon(vmax, prm):
     return HORIZON_PERIODS * prm.period / (2.0 * vmax)
 
 
-@inlined
+@unit
 def _predict_all(st, prm, cal, t, horizon):
     """Predict every listed pair from time t [s] up to `horizon` [s]; order the calendar."""
     for p in range(st.counters[0].n_pairs):
@@ -71,12 +71,12 @@ def _next(cal):
     return next_event(cal.time, cal.heap)
 
 
-@inlined
+@unit
 def _predict_pair(st, prm, cal, p, t, horizon):
     _schedule(cal, p, t + pair_contact_time(st, prm, p, horizon - t))
 
 
-@inlined
+@unit
 def _predict_row(st, prm, cal, i, row, t, horizon):
     """Predict again the pairs of disk i with the floor row (row 0) or the block's (1).
 
@@ -97,7 +97,7 @@ def _predict_row(st, prm, cal, i, row, t, horizon):
         _predict_pair(st, prm, cal, p, t, horizon)
 
 
-@inlined
+@unit
 def _predict_disk(st, prm, cal, i, t, horizon):
     """Predict again every pair of free disk i."""
     for k in range(cal.body_count[i]):
@@ -106,7 +106,7 @@ def _predict_disk(st, prm, cal, i, t, horizon):
     _predict_row(st, prm, cal, i, 1, t, horizon)
 
 
-@inlined
+@unit
 def _predict_block(st, prm, cal, t, horizon):
     """Predict again every pair of the block's row."""
     for i in range(st.pos.shape[0]):
@@ -116,7 +116,7 @@ def _predict_block(st, prm, cal, t, horizon):
 @inlined
 def _flight(st, prm, ws, h):
     """Every body along its flight for h [s], and the flight's share of the sums."""
-    y_integral, g_work, _ = fly(st, prm, h, ws.part_sums)
+    y_integral, g_work, _ = fly(st, prm, h, ws.part_sums, ws.threads)
     sums = st.sums[0]
     sums.time += h
     sums.event_time += h
@@ -124,7 +124,7 @@ def _flight(st, prm, ws, h):
     sums.work_in += g_work
 
 
-@inlined
+@unit
 def _sample_until(st, prm, t, t_next):
     """The profile samples due from t to t_next [s], of the bodies in flight (the samples
     leave the state as it is, so that they cost no events)."""
@@ -138,7 +138,7 @@ def _sample_until(st, prm, t, t_next):
         t_sample = t_sample + prm.profile_dt
 
 
-@inlined
+@unit
 def _collide(st, prm, ep, p, t):
     """Collide listed pair p at time t [s] if it approaches; returns (kind of partner,
     collided, forced elastic)."""

@@ -185,9 +185,14 @@ class EventDriven:
         t_end: float,
         max_events: int,
     ) -> int:
-        """Events of `state` up to t_end [s] or max_events collisions; a status code."""
+        """Events of `state` up to t_end [s] or max_events collisions; a status code.
+
+        The all-pairs loop (at most MAX_EVENT_DRIVEN_DISKS disks) moves the bodies in one
+        part, whatever the config's partitions, so that it is one compiled kind (the same
+        bits: parts change no result)."""
         if self.calendar is None:
             return advance_cell_events(state, params, self.params, self.disks, self.grid, info,
                                        t_end, max_events)  # fmt: skip
-        return advance_events(state, params, self.params, self.calendar, workspace, info,
-                              t_end, max_events)  # fmt: skip
+        return advance_events(state, params._replace(parts=1), self.params, self.calendar,
+                              workspace._replace(threads=None), info, t_end,
+                              max_events)  # fmt: skip
