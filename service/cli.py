@@ -10,15 +10,13 @@ from pathlib import Path
 from pydantic import ValidationError
 
 
-def _run_with_progress(
-    job, total_time: float, quiet: bool, run_dir: Path, integrator: str | None
-) -> int:
+def _run_with_progress(job, config, total_time: float, quiet: bool, run_dir: Path) -> int:
     """Run `job(progress)`, print the summary; exit 3 on a solver failure."""
     from snoflo.solver.failures import SolverFailure
 
     from .progress import RunProgress
 
-    bar = None if quiet else RunProgress(total_time, integrator=integrator)
+    bar = None if quiet else RunProgress(config, total_time)
     try:
         job(bar)
     except SolverFailure as failure:
@@ -44,10 +42,10 @@ def _cmd_run(args) -> int:
     out = Path(args.out)
     return _run_with_progress(
         lambda bar: run_to_directory(config, out, bar, resume=args.resume),
+        config,
         config.run.duration,
         args.quiet,
         out,
-        config.numerics.integrator,
     )
 
 
@@ -60,10 +58,10 @@ def _cmd_resume(args) -> int:
     total = args.duration or stored.run.duration
     return _run_with_progress(
         lambda bar: resume_directory(run_dir, args.duration, bar, stored),
+        stored,
         total,
         args.quiet,
         run_dir,
-        stored.numerics.integrator,
     )
 
 
@@ -181,9 +179,25 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_warmup(args) -> int:
-    from snoflo.solver.warmup import warm_up
+    from snoflo.solver.warmup import ALL_KINDS, warm_up
 
-    print(f"kernels ready in {warm_up():.1f} s")
+    from .progress import progress_bar
+
+    bar = progress_bar(len(ALL_KINDS), "{n}/{total} kinds |{bar}| {elapsed}{postfix}")
+    times: dict[str, float] = {}
+
+    def report(kind: str, seconds: float) -> None:
+        times[kind] = seconds
+        bar.set_postfix_str(f"{kind} {seconds:.1f} s", refresh=False)
+        bar.update(1)
+
+    try:
+        wall = warm_up(args.workers, report)
+    finally:
+        bar.close()
+    for kind in ALL_KINDS:
+        print(f"  {kind:22s} {times[kind]:6.1f} s")
+    print(f"kernels ready in {wall:.1f} s")
     return 0
 
 
@@ -305,7 +319,8 @@ def _add_service_commands(sub) -> None:
 
 def _add_solver_commands(sub) -> None:
     """warmup, collide, calibrate: the kernels and the isolated collision."""
-    p = sub.add_parser("warmup", help="compile every kernel into Numba's cache")
+    p = sub.add_parser("warmup", help="compile every kind of run's kernels into Numba's cache")
+    p.add_argument("--workers", type=int, default=None, help="processes at once (default: cores)")
     p.set_defaults(func=_cmd_warmup)
 
     p = sub.add_parser("collide", help="the isolated head-on collision")

@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from snoflo.solver.config import RunConfig
+
 from .client import Client
 from .progress import SweepProgress, compile_notice, kernels_ready
 from .thesis import QUANTITIES, thesis_table, thesis_value
@@ -128,8 +130,8 @@ def run_demo(out: Path, data: Path | None, workers: int | None, duration: float,
         request = sweep_request(mode, duration, [t["overburden_pa"] for t in thesis])
         sweep = client.post("/sweeps", request)
         print(f"table-1 sweep {sweep['id']}: {len(sweep['runs'])} runs", file=sys.stderr)
-        integrator = MODES[mode]["numerics"]["integrator"]
-        final = follow(client, sweep["id"], compile_notice(integrator=integrator))
+        base = RunConfig.model_validate(request["base"])
+        final = follow(client, sweep["id"], compile_notice(base))
         table = client.get(f"/sweeps/{sweep['id']}/table")
         markdown = client.get(f"/sweeps/{sweep['id']}/table?format=markdown", raw=True)
     finally:

@@ -1,8 +1,9 @@
 """Progress of long work on stderr, through tqdm: a live bar on a terminal; written to a file
 or a pipe, one whole line every LINE_EVERY_S seconds (and at the end) instead of redraws.
 
-The first run on a machine spends tens of seconds compiling the solver's kernels before the
-first progress report; `compile_notice` says so up front and how long it took.
+The first run of a kind on a machine compiles the solver's kernels of that kind
+(solver.kinds) before its first progress report; `compile_notice` says so up front, with
+the time it is expected to take, and then how long it took.
 """
 
 from __future__ import annotations
@@ -10,17 +11,17 @@ from __future__ import annotations
 import os
 import sys
 import time
+from typing import TYPE_CHECKING
 
 from tqdm import tqdm
+
+if TYPE_CHECKING:
+    from snoflo.solver.config import RunConfig
 
 #: seconds between progress lines when the stream is not a terminal
 LINE_EVERY_S = 10.0
 #: seconds between redraws on a terminal
 REDRAW_EVERY_S = 0.5
-#: wall time of compiling one run's kernels with nothing in Numba's cache (measured on two
-#: cores, a run of the thesis scene with an empty NUMBA_CACHE_DIR: 60 s modern, 61 s
-#: faithful, `snoflo demo` 64 s; 132 and 140 s while one kernel held both integrators' loops)
-COLD_COMPILE_S = 65
 
 
 class LineStream:
@@ -75,18 +76,20 @@ def progress_bar(total: float, bar_format: str, stream=None, **kwargs) -> tqdm:
     )
 
 
-def compile_notice(stream=None, integrator: str | None = None) -> float | None:
-    """Say that the kernels are being compiled if Numba's cache does not hold those of
-    `integrator` (None: of either); the time it was said (for `kernels_ready`), or None if
-    they are cached."""
-    from snoflo.solver.warmup import kernels_cached
+def compile_notice(config: RunConfig, stream=None) -> float | None:
+    """Say that the kernels of `config`'s kinds are being compiled, where this machine has not
+    compiled them yet, and about how long it takes; the time it was said (for
+    `kernels_ready`), or None if they are compiled."""
+    from snoflo.solver import kinds
 
-    if kernels_cached(integrator):
+    todo = [k for k in kinds.kinds_of(config) if not kinds.is_compiled(k)]
+    if not todo:
         return None
     stream = stream or sys.stderr
     stream.write(
-        f"compiling the solver's kernels (the first run on this machine: about "
-        f"{COLD_COMPILE_S} s; later runs load them from Numba's cache)\n"
+        f"compiling the solver's kernels for {' and '.join(todo)} runs (the first such run on "
+        f"this machine: about {kinds.compile_seconds(todo)} s; later runs load them from "
+        "Numba's cache)\n"
     )
     stream.flush()
     return time.perf_counter()
@@ -107,10 +110,10 @@ class RunProgress:
 
     FORMAT = "t = {n:.4g}/{total:g} s {percentage:5.1f}% |{bar}| {elapsed}<{remaining}{postfix}"
 
-    def __init__(self, total_time: float, stream=None, integrator: str | None = None):
+    def __init__(self, config: RunConfig, total_time: float, stream=None):
         self.stream = stream or sys.stderr
         self.total = total_time
-        self.compiling_since = compile_notice(self.stream, integrator)
+        self.compiling_since = compile_notice(config, self.stream)
         # made at the first report: its clock and ETA start once the kernels are ready, and
         # a resumed run's bar starts where the run stands
         self.bar: tqdm | None = None

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from . import kinds
 from . import records as rec
 from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
 from .geometry import min_image
@@ -143,6 +144,7 @@ def collide(
                              speed, gap=phase * speed * dt)  # fmt: skip
     ws = make_workspace(len(state.pos), prm, len(state.pair_i))
     e, t_c, overlap, steps = _collide(state, prm, ws, rec.record(rec.INFO), speed, wall)
+    kinds.mark_compiled(kinds.COLLISION)
     mu = mass if wall else 0.5 * mass
     return {
         "restitution": float(e),

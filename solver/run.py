@@ -11,10 +11,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
-from . import records
-from .codes import COLLAPSE, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, OK
+from . import kinds, records
+from .codes import COLLAPSE, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, INT_VERLET, OK
 from .config import RunConfig
 from .eventdriven.method import EventDriven
 from .failures import SolverFailure, describe, energy_failure
@@ -138,6 +139,7 @@ class Simulation:
             start = self.state.copy() if auto else None
             code = self.events.advance(self.state, self.params, self.workspace, info, t_end,
                                        collisions)  # fmt: skip
+            kinds.mark_compiled(kinds.kinds_of(self.config)[0])
             if auto and code in COLLAPSE:
                 self._hand_over(describe(code, info[0], self.config, hard_disks=True))
             elif auto and code == FAIL_FLEW_OFF and start is not None:
@@ -150,6 +152,7 @@ class Simulation:
                 progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
             code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
+            self._mark_soft_kind(info, t_end)
             while code == FAIL_LIST_OVERFLOW:
                 self._grow_list()
                 if not self.workspace.pending[0]["pending"]:
@@ -163,6 +166,18 @@ class Simulation:
             if progress is not None:
                 counters = self.state.counters[0]
                 progress(self.time, int(counters["steps"]), int(counters["jumps"]))
+
+    def _mark_soft_kind(self, info: np.ndarray, t_end: float) -> None:
+        """Note the soft loop's kind as compiled, once its kernels all are: the loop and the
+        primer have run, and the Verlet step an overflowed list leaves pending, which only a
+        rare run calls, is compiled here for these types (or loaded from Numba's cache)."""
+        kind = kinds.soft_kind(self.config)
+        if kinds.is_compiled(kind):
+            return
+        if self.params.integrator == INT_VERLET:
+            args = (self.state, self.params, self.workspace, info, t_end)
+            finish_pending_verlet.compile(tuple(numba.typeof(a) for a in args))
+        kinds.mark_compiled(kind)
 
     def _hand_over(self, failure: SolverFailure) -> None:
         """Continue with the soft method from the current state: where the event-driven one

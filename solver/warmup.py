@@ -1,73 +1,58 @@
-"""Compile (or load from Numba's cache) every kernel a run can need, before the first run."""
+"""Compile (or load from Numba's cache) the kernels of every kind of run (solver.kinds), each
+kind in a process of its own, as many at once as the machine has cores."""
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from .collision import collide
-from .config import RunConfig
-from .run import run_config
+from . import kinds
 
-
-def kernels_cached(integrator: str | None = None) -> bool:
-    """Whether Numba's cache holds the compiled time loop of `integrator` ("verlet",
-    "snoflo1988"; None: of either) for this machine and source (a run then starts at once;
-    otherwise its first call compiles for about a minute)."""
-    from .codes import INTEGRATORS
-    from .kernel import LOOPS
-
-    try:
-        # the index lists the overloads cached for the current source file's stamp
-        return any(
-            bool(LOOPS[code]._cache._cache_file._load_index())
-            for name, code in INTEGRATORS.items()
-            if integrator in (None, name)
-        )
-    except Exception:  # a Numba without this layout: say nothing rather than guess
-        return True
+#: the isolated collision's arguments: k_load, k_unload [N/m], mass [kg], dt [s], speed [m/s]
+COLLISION_ARGS = (45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0)
 
 
-#: neighbour searches and partitions, each a kernel of its own
-SEARCHES = (("all_pairs", 1), ("cell_list", 1), ("cell_list", 2))
-#: the extras' kernels (each a specialisation of its own), in the default integrator and law
-EXTRAS = (
-    {"particles": {"friction": 0.4}},
-    {"scene": {"polydispersity": 0.2}},
-    {"particles": {"friction": 0.4}, "scene": {"polydispersity": 0.2}},
-)
+def _merged(base: dict, extra: dict) -> dict:
+    out = {k: dict(v) for k, v in base.items()}
+    for section, values in extra.items():
+        out.setdefault(section, {}).update(values)
+    return out
 
 
-def warm_up() -> float:
-    """Run a few steps in every integrator x law x search, in one part and in two (the
-    threaded kernels), of each extra (friction, dispersity, both: with the rheology they
-    switch on) and of the event-driven method; returns the wall time [s]."""
+def compile_kind(kind: str) -> float:
+    """Run the smallest run of `kind` (compiling its kernels where they are not cached);
+    returns the wall time [s]."""
+    from .collision import collide
+    from .config import RunConfig
+    from .run import run_config
+
     started = time.perf_counter()
-    for extra in EXTRAS:
-        for search, parts in SEARCHES:
-            numerics = {"neighbour_search": search, "partitions": parts}
-            run = {"duration": 2e-5, "interval": 1e-5}
-            run_config(RunConfig.model_validate({**extra, "numerics": numerics, "run": run}))
-    for integrator in ("verlet", "snoflo1988"):
-        for law in ("walton_braun", "snoflo1988"):
-            for search, parts in SEARCHES:
-                run_config(
-                    RunConfig.model_validate(
-                        {
-                            "numerics": {
-                                "integrator": integrator,
-                                "contact_law": law,
-                                "neighbour_search": search,
-                                "partitions": parts,
-                            },
-                            "run": {"duration": 2e-5, "interval": 1e-5},
-                        }
-                    )
-                )
-            collide(45000.0, 45000.0 / 0.49, 5e-7, 1e-7, 1.0, integrator, law)
-    # the event-driven loops: over all pairs with a scanned calendar and with a heap (more
-    # than 256 pairs), and in cells (five diameters wide and more)
-    for scene in ({}, {"rows": 8, "cols": 3, "width": 4}, {"rows": 4, "cols": 8, "width": 8}):
-        numerics = {"method": "event_driven"}
-        run = {"duration": 2e-4, "interval": 1e-4}
-        run_config(RunConfig.model_validate({"scene": scene, "numerics": numerics, "run": run}))
+    if kind == kinds.COLLISION:
+        collide(*COLLISION_ARGS)
+    else:
+        run_config(RunConfig.model_validate(_merged(kinds.WARMUP_BASE, kinds.KINDS[kind])))
+    return time.perf_counter() - started
+
+
+ALL_KINDS = (*kinds.KINDS, kinds.COLLISION)
+
+
+def warm_up(
+    workers: int | None = None, report: Callable[[str, float], None] | None = None
+) -> float:
+    """Compile every kind, `workers` processes at once (default: one per core), the longest
+    first; `report(kind, seconds)` as each is done. Returns the wall time [s]."""
+    started = time.perf_counter()
+    order = sorted(ALL_KINDS, key=lambda k: -kinds.COMPILE_S[k])
+    workers = workers or os.cpu_count() or 1
+    context = multiprocessing.get_context("spawn")  # no Numba state inherited from a fork
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(compile_kind, kind): kind for kind in order}
+        for future in as_completed(futures):
+            seconds = future.result()
+            if report is not None:
+                report(futures[future], seconds)
     return time.perf_counter() - started

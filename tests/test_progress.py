@@ -1,8 +1,7 @@
 """Progress on stderr: a live bar on a terminal, whole lines now and then on a file or a pipe,
-and a word about compiling the kernels when Numba's cache does not hold them."""
+and a word about compiling the kernels when this machine has not compiled the run's kind."""
 
 import io
-import os
 import subprocess
 import sys
 
@@ -10,6 +9,10 @@ import pytest
 
 from snoflo.service import progress
 from snoflo.service.progress import RunProgress, SweepProgress
+from snoflo.solver import kinds
+from snoflo.solver.config import RunConfig
+
+CONFIG = RunConfig.model_validate({})
 
 
 class Terminal(io.StringIO):
@@ -19,7 +22,7 @@ class Terminal(io.StringIO):
 
 @pytest.fixture
 def cached(monkeypatch):
-    monkeypatch.setattr("snoflo.solver.warmup.kernels_cached", lambda integrator=None: True)
+    monkeypatch.setattr(kinds, "is_compiled", lambda kind: True)
 
 
 def report(bar, n=2000, total=1.0):
@@ -30,7 +33,7 @@ def report(bar, n=2000, total=1.0):
 
 def test_a_file_gets_whole_lines_not_redraws(cached):
     out = io.StringIO()
-    report(RunProgress(1.0, stream=out))
+    report(RunProgress(CONFIG, 1.0, stream=out))
     text = out.getvalue()
     assert "\r" not in text and text.endswith("\n")
     lines = text.splitlines()
@@ -43,14 +46,14 @@ def test_a_file_gets_whole_lines_not_redraws(cached):
 def test_lines_come_every_so_often(cached, monkeypatch):
     monkeypatch.setattr(progress, "LINE_EVERY_S", 0.0)
     out = io.StringIO()
-    report(RunProgress(1.0, stream=out), n=50)
+    report(RunProgress(CONFIG, 1.0, stream=out), n=50)
     lines = out.getvalue().splitlines()
     assert len(lines) == 51 and all(line.startswith("t = ") for line in lines)
 
 
 def test_a_terminal_gets_a_bar_redrawn_in_place(cached):
     out = Terminal()
-    report(RunProgress(2.0, stream=out), n=5, total=2.0)
+    report(RunProgress(CONFIG, 2.0, stream=out), n=5, total=2.0)
     text = out.getvalue()
     assert "\r" in text and text.count("\n") == 1  # one line, redrawn, ended at close
     assert "t = 2/2 s 100.0%" in text
@@ -67,33 +70,45 @@ def test_a_sweep_reports_its_counts(cached):
 
 
 def test_the_first_run_says_it_compiles_and_how_long_it_took(monkeypatch):
-    monkeypatch.setattr("snoflo.solver.warmup.kernels_cached", lambda integrator=None: False)
+    monkeypatch.setattr(kinds, "is_compiled", lambda kind: False)
     out = io.StringIO()
-    report(RunProgress(1.0, stream=out), n=3)
+    report(RunProgress(CONFIG, 1.0, stream=out), n=3)
     lines = out.getvalue().splitlines()
-    assert lines[0].startswith("compiling the solver's kernels")
-    assert f"about {progress.COLD_COMPILE_S} s" in lines[0]
+    assert lines[0].startswith("compiling the solver's kernels for verlet runs")
+    assert f"about {kinds.COMPILE_S['verlet']} s" in lines[0]
     assert lines[1].startswith("kernels compiled in ") and lines[2].startswith("t = ")
 
 
-def test_kernels_cached_tells_a_cold_cache_from_a_warm_one(tmp_path):
-    from snoflo.solver.config import RunConfig
-    from snoflo.solver.run import run_config
-    from snoflo.solver.warmup import kernels_cached
+def test_an_auto_run_names_both_kinds_it_may_compile(monkeypatch):
+    monkeypatch.setattr(kinds, "is_compiled", lambda kind: kind == "verlet")
+    auto = RunConfig.model_validate(
+        {"numerics": {"method": "auto"}, "drive": {"overburden": 2000, "shear_speed_d_per_s": 1e4}}
+    )
+    assert kinds.kinds_of(auto) == ["event-driven", "verlet"]
+    out = io.StringIO()
+    progress.compile_notice(auto, out)
+    assert "for event-driven runs" in out.getvalue()
+    assert f"about {kinds.COMPILE_S['event-driven']} s" in out.getvalue()
 
+
+def test_a_kind_is_marked_compiled_after_its_first_run_and_only_then(tmp_path, monkeypatch):
+    from snoflo.solver.run import run_config
+
+    monkeypatch.setattr(kinds, "_marker_dir", lambda: tmp_path)
+    monkeypatch.setattr(kinds, "_marked", set())
+    names = ("verlet", "snoflo1988", "event-driven", "collision")
+    assert not any(kinds.is_compiled(k) for k in names)
     run_config(RunConfig.model_validate({"run": {"duration": 1e-4, "interval": 1e-4}}))
-    # this run's loop (the default integrator's) is in the cache now
-    assert kernels_cached("verlet") and kernels_cached()
-    check = (
-        "from snoflo.solver.warmup import kernels_cached; "
-        "print(kernels_cached(), kernels_cached('verlet'), kernels_cached('snoflo1988'))"
-    )
-    cold = subprocess.run(
-        [sys.executable, "-c", check],
-        env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)},
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
-    assert cold.stdout.split() == ["False", "False", "False"], cold.stderr
+    assert [kinds.is_compiled(k) for k in names] == [True, False, False, False]
+    # the markers are keyed by the package, Numba and the source: another key is not compiled
+    (marker,) = tmp_path.iterdir()
+    assert marker.name == f"verlet-{kinds._key()}"
+    marker.rename(marker.with_name("verlet-0000000000000000"))
+    assert not kinds.is_compiled("verlet")
+
+
+def test_the_kinds_know_no_numba():
+    check = "import sys; from snoflo.solver import kinds; print('numba' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
+                         timeout=60)  # fmt: skip
+    assert out.stdout.split() == ["False"], out.stderr

@@ -1,0 +1,131 @@
+"""The kinds of run, each compiled into kernels of its own, and whether a kind is compiled.
+
+What a run's compiled code depends on is its kind: the method (soft disks, or hard ones over
+all pairs or in cells), the soft method's integrator, and whether its loops run part by part
+on threads (large scenes). Friction, sizes, the rheology and the contact law are switched
+inside the same kernels, so they are no kind of their own.
+
+After a kind's kernels have been compiled (or loaded from Numba's cache) for a run, a marker
+is written beside Numba's cache, keyed by the package's version, Numba's version and a hash
+of the solver's source, so that before a run starts the project knows whether it will
+compile, and says so (service.progress.compile_notice). Plain Python: no Numba is loaded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+
+from . import method_choice
+from .codes import INTEGRATORS
+from .config import RunConfig
+
+#: a run of each kind, as small as the kind allows (config data); `snoflo warmup` runs them
+KINDS: dict[str, dict] = {
+    "verlet": {},
+    "snoflo1988": {"numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"}},
+    "verlet-threaded": {"numerics": {"partitions": 2}},
+    "snoflo1988-threaded": {"numerics": {"integrator": "snoflo1988", "partitions": 2}},
+    "event-driven": {"numerics": {"method": "event_driven"}},
+    "event-driven-cells": {
+        "scene": {"rows": 4, "cols": 8, "width": 8},
+        "numerics": {"method": "event_driven"},
+    },
+}
+#: the scene and duration every warm-up run shares (hard disks need a fast light flow)
+WARMUP_BASE = {
+    "drive": {"overburden": 2000, "shear_speed_d_per_s": 10000},
+    "run": {"duration": 2e-4, "interval": 1e-4},
+}
+#: the isolated collision of `snoflo collide` and `calibrate` (solver.collision), a kind too
+COLLISION = "collision"
+#: cold compile of each kind on two cores, rounded up (bench.compile measures them) [s]
+COMPILE_S = {
+    "verlet": 25,
+    "snoflo1988": 25,
+    "verlet-threaded": 35,
+    "snoflo1988-threaded": 35,
+    "event-driven": 25,
+    "event-driven-cells": 25,
+    COLLISION: 15,
+}
+
+
+def soft_kind(config: RunConfig) -> str:
+    """The kind of `config`'s soft-disk loop."""
+    name = config.numerics.integrator
+    assert name in INTEGRATORS
+    return name + ("-threaded" if config.partitions > 1 else "")
+
+
+def kinds_of(config: RunConfig) -> list[str]:
+    """The kinds a run of `config` may use: its event-driven loop where it starts with hard
+    disks and, unless it is event-driven throughout, its soft loop (numerics.method = "auto"
+    may hand over)."""
+    if not config.starts_event_driven:
+        return [soft_kind(config)]
+    hard = "event-driven-cells" if method_choice.uses_cells(config) else "event-driven"
+    return [hard] if config.numerics.method == "event_driven" else [hard, soft_kind(config)]
+
+
+@lru_cache(maxsize=1)
+def _key() -> str:
+    """Package version, Numba's version and the solver's source, hashed [hex]."""
+    digest = hashlib.sha256()
+    try:
+        digest.update(metadata.version("snoflo").encode())
+        digest.update(metadata.version("numba").encode())
+    except metadata.PackageNotFoundError:
+        digest.update(b"not installed")
+    root = Path(__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _marker_dir() -> Path:
+    """Where the markers live: beside Numba's cache (NUMBA_CACHE_DIR, else the solver's
+    __pycache__ where it is writable, else the user's cache)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"]) / "snoflo-kinds"
+    here = Path(__file__).resolve().parent / "__pycache__"
+    if os.access(here if here.exists() else here.parent, os.W_OK):
+        return here / "snoflo-kinds"
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "snoflo" / "kinds"
+
+
+def _marker(kind: str) -> Path:
+    return _marker_dir() / f"{kind}-{_key()}"
+
+
+def is_compiled(kind: str) -> bool:
+    """Whether this machine has compiled `kind`'s kernels for this source and these versions."""
+    return _marker(kind).exists()
+
+
+_marked: set[str] = set()
+
+
+def mark_compiled(kind: str) -> None:
+    """Note that `kind`'s kernels are compiled (after a run of it succeeded). Once a process."""
+    if kind in _marked:
+        return
+    _marked.add(kind)
+    path = _marker(kind)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as tmp:
+            tmp.write(b"compiled\n")
+        os.replace(tmp.name, path)
+    except OSError:  # a read-only cache: the next run says it compiles, which it then may
+        pass
+
+
+def compile_seconds(kinds: list[str]) -> int:
+    """About how long compiling those of `kinds` not yet compiled takes [s] (0: none)."""
+    return sum(COMPILE_S[k] for k in kinds if not is_compiled(k))
