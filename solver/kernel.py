@@ -15,10 +15,11 @@ from .steps import snoflo1988_step, start_of_step_forces, verlet_step
 @inlined
 def _start_call(st, prm, ws):
     """The loop's flags at the start of a kernel call: whether the list is stale, no jump
-    limit."""
+    limit (unless a Verlet step is pending: it checks the limit its jump left)."""
     loop = ws.loop[0]
     loop.stale = prm.verlet_list and list_is_stale(st, prm)
-    loop.jump_limit = math.inf
+    if not ws.pending[0].pending:
+        loop.jump_limit = math.inf
 
 
 @kernel

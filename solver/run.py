@@ -11,11 +11,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from . import kinds, records
-from .codes import COLLAPSE, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, INT_VERLET, OK
+from .codes import COLLAPSE, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, OK
 from .config import RunConfig
 from .eventdriven.method import EventDriven
 from .failures import SolverFailure, describe, energy_failure
@@ -25,7 +24,6 @@ from .params import Params, make_params
 from .rheology import central_layer
 from .schedule import Boundary, schedule
 from .state import SolverState, initial_state, soft_state
-from .steps import finish_pending_verlet
 from .workspace import make_workspace
 
 #: steps and jumps per kernel call: progress is reported between calls
@@ -152,32 +150,17 @@ class Simulation:
                 progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
             code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
-            self._mark_soft_kind(info, t_end)
-            while code == FAIL_LIST_OVERFLOW:
-                self._grow_list()
-                if not self.workspace.pending[0]["pending"]:
-                    break
-                # a Verlet step overflowed after its move: finish it before the next one
-                code = finish_pending_verlet(self.state, self.params, self.workspace, info, t_end)
+            kinds.mark_compiled(kinds.soft_kind(self.config))
             if code == FAIL_LIST_OVERFLOW:
+                # a Verlet step that overflowed after its move is pending: the next call
+                # finishes it, with the grown list
+                self._grow_list()
                 continue
             if code != OK:
                 raise describe(code, info[0], self.config)
             if progress is not None:
                 counters = self.state.counters[0]
                 progress(self.time, int(counters["steps"]), int(counters["jumps"]))
-
-    def _mark_soft_kind(self, info: np.ndarray, t_end: float) -> None:
-        """Note the soft loop's kind as compiled, once its kernels all are: the loop and the
-        primer have run, and the Verlet step an overflowed list leaves pending, which only a
-        rare run calls, is compiled here for these types (or loaded from Numba's cache)."""
-        kind = kinds.soft_kind(self.config)
-        if kinds.is_compiled(kind):
-            return
-        if self.params.integrator == INT_VERLET:
-            args = (self.state, self.params, self.workspace, info, t_end)
-            finish_pending_verlet.compile(tuple(numba.typeof(a) for a in args))
-        kinds.mark_compiled(kind)
 
     def _hand_over(self, failure: SolverFailure) -> None:
         """Continue with the soft method from the current state: where the event-driven one

@@ -10,7 +10,7 @@ from .codes import FAIL_LIST_OVERFLOW, OK
 from .events import check_evaluation, end_step, jump_event, rebuild_or_fail
 from .forces import evaluate_forces
 from .integrate import accelerate_disks, accelerate_spins, kick_disks, move_bodies, top_acceleration
-from .jit import inlined, internal, kernel
+from .jit import inlined, internal
 
 
 @inlined
@@ -26,22 +26,35 @@ def _jump_or_step(st, prm, ws, info, t, t_end):
 def verlet_step(st, prm, ws, info, t_end):
     """A jump, or x += v h + a h^2/2; forces at the new x; v += (a + a_new) h / 2.
 
-    Returns a status code (codes.OK or a failure noted in `info`).
+    A step whose list rebuild overflowed after its move is kept pending (`ws.pending`): the
+    run grows the list and the next call finishes it, from its rebuild on. Returns a status
+    code (codes.OK or a failure noted in `info`).
     """
-    t = st.clock[0].t
-    jumped, status, h = _jump_or_step(st, prm, ws, info, t, t_end)
-    if jumped:
-        return status
-    top = st.top[0]
-    fx_old = top.fx
-    fy_old = top.fy
-    dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums, ws.frc, ws.threads)
-    if stale:
+    p = ws.pending[0]
+    if p.pending:
+        t, h, fx_old, fy_old = p.t, p.h, p.fx, p.fy
+        dx_top, dy_top, g_work = p.dx, p.dy, p.g_work
         status = rebuild_or_fail(st, prm, ws, info, t)
         if status != OK:
-            if status == FAIL_LIST_OVERFLOW:  # the bodies have moved: finish after growing
-                _keep_pending(ws.pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work)
             return status
+        p.pending = False
+    else:
+        t = st.clock[0].t
+        jumped, status, h = _jump_or_step(st, prm, ws, info, t, t_end)
+        if jumped:
+            return status
+        top = st.top[0]
+        fx_old = top.fx
+        fy_old = top.fy
+        dx_top, dy_top, g_work, stale = move_bodies(st, prm, h, False, ws.part_sums, ws.frc,
+                                                    ws.threads)  # fmt: skip
+        if stale:
+            status = rebuild_or_fail(st, prm, ws, info, t)
+            if status != OK:
+                if status == FAIL_LIST_OVERFLOW:  # the bodies have moved: finish after growing
+                    _keep_pending(ws.pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work)
+                return status
+    # one call site: LLVM inlines the forces, the kick and the sums once
     return _verlet_forces_and_kick(st, prm, ws, info, t, h, t_end, fx_old, fy_old, dx_top,
                                    dy_top, g_work)  # fmt: skip
 
@@ -53,20 +66,6 @@ def _keep_pending(pending, t, h, fx_old, fy_old, dx_top, dy_top, g_work):
     p.pending = True
     p.t, p.h, p.fx, p.fy = t, h, fx_old, fy_old
     p.dx, p.dy, p.g_work = dx_top, dy_top, g_work
-
-
-@kernel
-def finish_pending_verlet(st, prm, ws, info, t_end):
-    """Finish the Verlet step whose list rebuild overflowed after its move (the list has
-    grown since): rebuild, forces, kick, sums. Returns a status code."""
-    p = ws.pending[0]
-    record = info[0]
-    status = rebuild_or_fail(st, prm, ws, record, p.t)
-    if status != OK:
-        return status
-    p.pending = False
-    return _verlet_forces_and_kick(st, prm, ws, record, p.t, p.h, t_end, p.fx, p.fy, p.dx, p.dy,
-                                   p.g_work)  # fmt: skip
 
 
 @inlined

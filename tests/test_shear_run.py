@@ -105,11 +105,14 @@ def test_a_pair_list_that_overflows_mid_run_grows_and_changes_nothing(numerics, 
         numerics=numerics,
         run={"duration": 0.002, "interval": 0.001},
     )
-    finished = []
-    real = run_module.finish_pending_verlet
-    monkeypatch.setattr(
-        run_module, "finish_pending_verlet", lambda *a: finished.append(1) or real(*a)
-    )
+    finished = []  # whether a Verlet step was pending when the list grew
+    real = Simulation._grow_list
+
+    def grow(sim):
+        finished.append(bool(sim.workspace.pending[0]["pending"]))
+        real(sim)
+
+    monkeypatch.setattr(Simulation, "_grow_list", grow)
     roomy, tight = Simulation(config), Simulation(config)
     n = tight.state.n_pairs
     st = tight.state
@@ -120,9 +123,9 @@ def test_a_pair_list_that_overflows_mid_run_grows_and_changes_nothing(numerics, 
     a, b = roomy.run().intervals, tight.run().intervals
     assert len(tight.state.pair_i) > n  # it did overflow and grow
     if not numerics.get("free_flight", True):
-        assert finished
+        assert any(finished)
     if numerics["integrator"] == "snoflo1988":  # it rebuilds at the start of a step
-        assert not finished
+        assert finished and not any(finished)
     assert [r["measurements"] for r in a] == [r["measurements"] for r in b]
     assert np.array_equal(roomy.state.pos, tight.state.pos)
     assert np.array_equal(roomy.state.vel, tight.state.vel)
