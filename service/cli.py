@@ -88,6 +88,9 @@ def _k_unload(k_load: float, restitution: float | None, k_unload: float | None) 
 def _cmd_collide(args) -> int:
     from snoflo.solver.collision import collide
 
+    from .progress import compile_notice, kernels_ready
+
+    since = compile_notice(None)
     result = collide(
         args.k_load,
         _k_unload(args.k_load, args.restitution, args.k_unload),
@@ -99,6 +102,7 @@ def _cmd_collide(args) -> int:
         args.wall,
         args.diameter,
     )
+    kernels_ready(since)
     _print_mapping(result, args.json)
     return 0
 
@@ -106,6 +110,9 @@ def _cmd_collide(args) -> int:
 def _cmd_calibrate(args) -> int:
     from snoflo.solver.collision import calibrate
 
+    from .progress import compile_notice, kernels_ready
+
+    since = compile_notice(None)
     result = calibrate(
         args.restitution,
         args.k_load,
@@ -115,6 +122,7 @@ def _cmd_calibrate(args) -> int:
         args.contact_law,
         args.wall,
     )
+    kernels_ready(since)
     _print_mapping(result, args.json)
     return 0
 

@@ -76,13 +76,14 @@ def progress_bar(total: float, bar_format: str, stream=None, **kwargs) -> tqdm:
     )
 
 
-def compile_notice(config: RunConfig, stream=None) -> float | None:
-    """Say that the kernels of `config`'s kinds are being compiled, where this machine has not
-    compiled them yet, and about how long it takes; the time it was said (for
-    `kernels_ready`), or None if they are compiled."""
+def compile_notice(config: RunConfig | None, stream=None) -> float | None:
+    """Say that the kernels of `config`'s kinds (None: the isolated collision's) are being
+    compiled, where this machine has not compiled them yet, and about how long it takes; the
+    time it was said (for `kernels_ready`), or None if they are compiled."""
     from snoflo.solver import kinds
 
-    todo = [k for k in kinds.kinds_of(config) if not kinds.is_compiled(k)]
+    wanted = [kinds.COLLISION] if config is None else kinds.kinds_of(config)
+    todo = [k for k in wanted if not kinds.is_compiled(k)]
     if not todo:
         return None
     stream = stream or sys.stderr

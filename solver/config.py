@@ -29,7 +29,7 @@ from .sections import (
     SceneConfig,
     Section,
 )
-from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio
+from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio, estimated_ratio
 
 MAX_FREE_DISKS = 2_000_000
 MAX_STEPS = 10**12
@@ -99,7 +99,7 @@ class RunConfig(Section):
                 f"{MAX_STEPS:.0e}"
             )
         limit = self.stability_limit
-        if self.auto_step is None and self.numerics.check_stability and self.dt_over_tc > limit:
+        if self.numerics.dt != "auto" and self.numerics.check_stability and self.dt_over_tc > limit:
             raise ValueError(
                 f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, "
                 "above the "
@@ -150,7 +150,7 @@ class RunConfig(Section):
             )
         for name, value in (
             ("contact time", self.contact_time),
-            ("dt/t_c", self.dt_over_tc),
+            ("dt/t_c", self.estimated_step / self.contact_time),
             ("top-block contact time", self.contact_time_for(self.block_reduced_mass)),
         ):
             if not (math.isfinite(value) and value >= sys.float_info.min):
@@ -217,16 +217,22 @@ class RunConfig(Section):
             self.contact_time * math.sqrt(1.0 - w), self.contact_time_for(self.block_reduced_mass)
         )
 
-    @cached_property
-    def auto_step(self) -> AutoStep | None:
-        """What `numerics.dt = "auto"` chose (solver.timestep), None for a given dt."""
-        if self.numerics.dt != "auto":
-            return None
+    def _auto_arguments(self) -> tuple:
+        """(K1, K2, integrator, law, tolerance, largest dt/t_c of the shortest contact)."""
         nu = self.numerics
         top = STABILITY_MARGIN * self.stability_limit * self.contact_time
         tolerance = DEFAULT_TOLERANCE if nu.tolerance is None else nu.tolerance
-        return auto_ratio(self.particles.k_load, self.particles.k2, nu.integrator,
-                          nu.contact_law, tolerance, top / self.shortest_contact_time)  # fmt: skip
+        return (self.particles.k_load, self.particles.k2, nu.integrator, nu.contact_law,
+                tolerance, top / self.shortest_contact_time)  # fmt: skip
+
+    @cached_property
+    def auto_step(self) -> AutoStep | None:
+        """What `numerics.dt = "auto"` chose (solver.timestep), None for a given dt. It
+        simulates the isolated collision with the compiled step: the worker that runs the
+        config asks for it, validation does not (`estimated_step`)."""
+        if self.numerics.dt != "auto":
+            return None
+        return auto_ratio(*self._auto_arguments())
 
     @property
     def step(self) -> float:
@@ -236,6 +242,15 @@ class RunConfig(Section):
             return dt
         assert self.auto_step is not None
         return self.auto_step.ratio * self.shortest_contact_time
+
+    @cached_property
+    def estimated_step(self) -> float:
+        """numerics.dt, or what "auto" would choose by solver.timestep's table [s]: for the
+        cost and the limits of a run, found without compiled code."""
+        dt = self.numerics.dt
+        if dt != "auto":
+            return dt
+        return estimated_ratio(*self._auto_arguments()).ratio * self.shortest_contact_time
 
     def step_record(self) -> dict:
         """The step the run takes and how it was set, as results and summaries show it."""
@@ -322,8 +337,9 @@ class RunConfig(Section):
 
     @property
     def expected_steps(self) -> float:
-        """Upper bound of fixed steps, duration / dt (jumps make it fewer) [-]."""
-        return self.run.duration / self.step
+        """Upper bound of fixed steps, duration / dt (jumps make it fewer; with dt = "auto",
+        by the estimated step) [-]."""
+        return self.run.duration / self.estimated_step
 
     @property
     def restitution(self) -> float:

@@ -10,13 +10,24 @@ decade, climbing from a step small enough to pass: the step chosen is the last g
 before the first that fails, so every grid step below it passes too. In dimensionless form
 a contact with a longer contact time (a disk on a wall disk, a heavier pair) runs at a
 smaller dt/t_c, inside the range that passed; the step is set on the scene's shortest one.
+
+The run's step is found so (`auto_ratio`), by the worker that runs it: it simulates the
+collision with the compiled step. Validating a config needs only an estimate, for its cost
+and its limits, and runs nothing compiled: `estimated_ratio` climbs the same grid over the
+worst-phase errors of a table computed once (`write_table`, which writes
+solver/data/auto_step_errors.npz) on a grid of restitutions, taking at each step the larger
+error of the two tabulated restitutions about the config's.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
 
 #: touch phases at which each step is tried: the first touch k/PHASES of a step in
 PHASES = 8
@@ -26,6 +37,14 @@ GRID_PER_DECADE = 40
 START_RATIO, SMALLEST_RATIO = 1e-3, 1e-5
 #: of the stability limit, the largest dt/t_c tried [-]
 STABILITY_MARGIN = 0.9
+#: the table: worst-phase errors on these grid steps, on these restitutions. Every step from
+#: dt/t_c = 1e-3 (where the climb starts) to 1, and below it the decades the climb goes down
+#: to, between which the error falls as a power of dt (its logarithm is interpolated)
+TABLE = Path(__file__).resolve().parent / "data" / "auto_step_errors.npz"
+TABLE_STEPS = np.array([0, GRID_PER_DECADE, *range(2 * GRID_PER_DECADE, 5 * GRID_PER_DECADE + 1)])
+TABLE_RESTITUTIONS = np.round(np.arange(0.02, 1.0 + 1e-9, 0.01), 2)
+#: the collision the table simulates: K1 [N/m] (the errors depend only on K1/K2)
+TABLE_K1 = 45000.0
 
 
 @dataclass(frozen=True)
@@ -62,10 +81,34 @@ def auto_ratio(k1: float, k2: float, integrator: str, law: str, tolerance: float
                top: float) -> AutoStep:  # fmt: skip
     """The largest grid dt/t_c up to `top` below which every grid step keeps the collision's
     restitution error within `tolerance`; ValueError if even the smallest step does not."""
+    return _climb(lambda k: max(phase_errors(k1, k2, _grid(k), integrator, law)), integrator,
+                  tolerance, top)  # fmt: skip
 
-    def error(k: int) -> float:
-        return max(phase_errors(k1, k2, _grid(k), integrator, law))
 
+@lru_cache(maxsize=1)
+def _table() -> dict[str, np.ndarray]:
+    with np.load(TABLE) as data:
+        return {name: data[name] for name in data.files}
+
+
+def estimated_ratio(k1: float, k2: float, integrator: str, law: str, tolerance: float,
+                    top: float) -> AutoStep:  # fmt: skip
+    """What `auto_ratio` would choose, from the table (no compiled code): at each grid step
+    the larger error of the tabulated restitutions next to sqrt(K1/K2)."""
+    errors = _table()[f"{integrator}/{law}"]  # (restitutions, TABLE_STEPS)
+    e = math.sqrt(k1 / k2)
+    hi = int(np.clip(np.searchsorted(TABLE_RESTITUTIONS, e), 0, len(TABLE_RESTITUTIONS) - 1))
+    lo = max(hi - 1, 0) if TABLE_RESTITUTIONS[hi] != e else hi
+    tabulated = np.maximum(errors[lo], errors[hi])
+    logs = np.log10(np.maximum(tabulated, 1e-300))  # an exact collision errs by 0
+    bound = 10.0 ** np.interp(np.arange(TABLE_STEPS[-1] + 1), TABLE_STEPS, logs)
+    bound[TABLE_STEPS] = tabulated  # exact where tabulated (inf stays inf)
+    return _climb(lambda k: float(bound[k]), integrator, tolerance, min(top, 1.0))
+
+
+def _climb(error: Callable[[int], float], integrator: str, tolerance: float,
+           top: float) -> AutoStep:  # fmt: skip
+    """The climb of `auto_ratio` over the grid errors `error(k)`."""
     k_start = round(math.log10(START_RATIO / SMALLEST_RATIO) * GRID_PER_DECADE)
     k_top = math.floor(math.log10(top / SMALLEST_RATIO) * GRID_PER_DECADE)
     k = min(k_start, k_top)
@@ -85,3 +128,25 @@ def auto_ratio(k1: float, k2: float, integrator: str, law: str, tolerance: float
             return AutoStep(_grid(k), err, tolerance, False)
         k, err = k + 1, nxt
     return AutoStep(_grid(k), err, tolerance, True)
+
+
+def table_errors(pair: str) -> np.ndarray:
+    """The worst-phase errors of integrator/law `pair` at every tabulated restitution and
+    grid step, (restitutions, steps), simulated (inf where the collision never ends)."""
+    integrator, law = pair.split("/")
+    return np.array([[max(phase_errors(TABLE_K1, TABLE_K1 / (e * e), _grid(k), integrator, law))
+                      for k in TABLE_STEPS] for e in TABLE_RESTITUTIONS])  # fmt: skip
+
+
+def write_table(path: Path = TABLE) -> None:
+    """Simulate every integrator and law (one process per core) and store the table."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .codes import CONTACT_LAWS, INTEGRATORS
+
+    pairs = [f"{i}/{law}" for i in INTEGRATORS for law in CONTACT_LAWS]
+    with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        out = dict(zip(pairs, pool.map(table_errors, pairs), strict=True))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, **out)  # type: ignore[arg-type]

@@ -1,7 +1,6 @@
 """The HTTP API through TestClient, with the registry in a temporary directory."""
 
 import math
-import threading
 
 import h5py
 import pytest
@@ -160,31 +159,13 @@ def test_token_guards_mutating_endpoints(settings, tmp_path):
         assert c.get("/health").json()["queue_depth"] == 1
 
 
-def test_a_slow_validation_holds_up_no_other_request(client, monkeypatch):
-    """Validating numerics.dt = "auto" runs the isolated collision (minutes on a cold Numba
-    cache): while one submission validates, the server goes on answering the others."""
-    entered, release = threading.Event(), threading.Event()
-    real = config_module.auto_ratio
+def test_a_submission_with_an_automatic_step_simulates_nothing(client, monkeypatch):
+    """Validating numerics.dt = "auto" estimates the step from solver.timestep's table: the
+    collision is simulated by the worker that runs the config, never by the server."""
 
-    def held(*args):
-        entered.set()
-        assert release.wait(60)
-        return real(*args)
+    def simulated(*args):
+        raise AssertionError("the server simulated the isolated collision")
 
-    monkeypatch.setattr(config_module, "auto_ratio", held)
-    body = {**SHORT, "numerics": {"dt": "auto"}}
-    submitted: dict = {}
-    submitter = threading.Thread(target=lambda: submitted.update(r=client.post("/runs", json=body)))
-    submitter.start()
-    assert entered.wait(60)
-    answered: dict = {}
-    other = threading.Thread(target=lambda: answered.update(r=client.get("/health")))
-    other.start()
-    other.join(10)
-    held_up = other.is_alive()
-    release.set()
-    submitter.join(60)
-    other.join(60)
-    assert not held_up, "a request waited for another's validation"
-    assert answered["r"].status_code == 200
-    assert submitted["r"].status_code == 201
+    monkeypatch.setattr(config_module, "auto_ratio", simulated)
+    r = client.post("/runs", json={**SHORT, "numerics": {"dt": "auto"}})
+    assert r.status_code == 201, r.text

@@ -2,6 +2,8 @@
 numerics.tolerance, recorded in the results and the summary."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -116,3 +118,34 @@ def test_a_given_step_keeps_its_config_and_its_hashes():
 def test_bad_step_settings_are_refused_with_the_reason(numerics, message):
     with pytest.raises(ValidationError, match=message):
         thesis(numerics=numerics)
+
+
+@pytest.mark.parametrize("tolerance", [1e-4, 1e-2])
+@pytest.mark.parametrize("restitution", [0.45, 0.7, 0.835])
+@pytest.mark.parametrize(
+    "numerics",
+    [
+        {"integrator": "verlet", "contact_law": "walton_braun"},
+        {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
+        {"integrator": "snoflo1988", "contact_law": "walton_braun"},
+    ],
+)
+def test_the_estimate_is_the_step_or_one_grid_step_finer(tolerance, restitution, numerics):
+    """Validation's step (the table's worst errors of the two tabulated restitutions about
+    the config's) against the step the run takes (the collision simulated)."""
+    config = auto(tolerance, particles={"restitution": restitution}, numerics=numerics)
+    estimated, exact = config.estimated_step, config.step
+    assert exact / NEXT * (1 - 1e-9) <= estimated <= exact * (1 + 1e-9)
+
+
+def test_validating_a_config_runs_nothing_compiled():
+    check = (
+        "import sys\n"
+        "import snoflo.service.api.main\n"
+        "from snoflo.solver.config import RunConfig\n"
+        "c = RunConfig.model_validate({'numerics': {'dt': 'auto', 'tolerance': 1e-3}})\n"
+        "print(c.expected_steps > 0, c.estimated_step > 0, 'numba' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
+                         timeout=120)  # fmt: skip
+    assert out.stdout.split() == ["True", "True", "False"], out.stderr

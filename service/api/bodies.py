@@ -1,11 +1,11 @@
 """Request bodies validated in the thread pool, not on the event loop.
 
-FastAPI validates a body model on its event loop, before the endpoint runs. A RunConfig with
-numerics.dt = "auto" runs the isolated collision while it validates (a compiled kernel: tens
-of milliseconds, and minutes on a machine whose Numba cache is cold), and on the event loop
-that would hold every other request of the server until it ends. These bodies reach the
-route unvalidated (the schema stays the model's) and are validated by a plain dependency,
-which FastAPI runs in its thread pool; a rejection is the same 422 FastAPI gives.
+FastAPI validates a body model on its event loop, before the endpoint runs. Validating a
+RunConfig runs no compiled code (numerics.dt = "auto" is estimated from a table), but a sweep
+of many configs takes a while, and on the event loop that would hold every other request of
+the server until it ends. These bodies reach the route unvalidated (the schema stays the
+model's) and are validated by a plain dependency, which FastAPI runs in its thread pool; a
+rejection is the same 422 FastAPI gives.
 """
 
 from __future__ import annotations

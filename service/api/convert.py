@@ -88,7 +88,7 @@ def estimate(config: RunConfig) -> Estimate:
     return Estimate(
         steps=config.expected_steps,
         t_c=config.contact_time,
-        dt_over_tc=config.dt_over_tc,
+        dt_over_tc=config.estimated_step / config.contact_time,
         wall_seconds=config.expected_steps * seconds_per_step(config.n_free),
         memory_bytes=config.memory_bytes,
         output_bytes=sum(out.values()),

@@ -8,9 +8,11 @@ from snoflo.solver.config import RunConfig
 
 
 class Estimate(BaseModel):
-    steps: float = Field(description="upper bound of fixed steps (duration / dt)")
+    steps: float = Field(
+        description="upper bound of fixed steps (duration / dt; dt = 'auto' as estimated)"
+    )
     t_c: float = Field(description="binary contact time of two free disks [s]")
-    dt_over_tc: float
+    dt_over_tc: float = Field(description="the step against t_c (dt = 'auto' as estimated) [-]")
     wall_seconds: float = Field(description="expected wall time on one core [s]")
     memory_bytes: float = Field(description="expected memory of the run in its worker [bytes]")
     output_bytes: float = Field(description="expected size of the run's files [bytes]")
