@@ -1,6 +1,7 @@
 """This checkout against another one, bench.solver_speed and bench.scaling interleaved.
 
     python -m bench.interleaved --base DIR [--rounds 5] [--out bench/results]
+        [--duration 1.0] [--no-lammps]
 
 DIR is a checkout of another revision (e.g. `git worktree add DIR REV`); each round runs the
 base's benchmarks from DIR, then this checkout's, so that both see the same machine state.
@@ -70,7 +71,11 @@ def main(argv=None) -> None:
     parser.add_argument("--base", required=True, help="checkout of the revision to compare with")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--out", default="bench/results")
+    parser.add_argument("--duration", type=float, default=1.0, help="bench.solver_speed's runs")
+    parser.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS peer in both")
     args = parser.parse_args(argv)
+    peers = ["--no-lammps"] if args.no_lammps else []
+    speed_args = ["--duration", str(args.duration), *peers]
     base = Path(args.base).resolve()
     runs: dict[str, dict[str, list]] = {"base": {"speed": [], "scaling": []},
                                        "this": {"speed": [], "scaling": []}}  # fmt: skip
@@ -78,9 +83,9 @@ def main(argv=None) -> None:
         for k in range(args.rounds):
             for side, checkout in (("base", base), ("this", HERE)):
                 out = Path(tmp) / f"{side}-{k}"
-                runs[side]["speed"].append(_speed(_run(checkout, "solver_speed", out, [])))
+                runs[side]["speed"].append(_speed(_run(checkout, "solver_speed", out, speed_args)))
                 runs[side]["scaling"].append(
-                    _scaling(_run(checkout, "scaling", out, ["--repeats", "5"]))
+                    _scaling(_run(checkout, "scaling", out, ["--repeats", "5", *peers]))
                 )
                 print(f"round {k + 1}: {side} done", flush=True)
     doc = {
