@@ -43,15 +43,15 @@ WARMUP_BASE = {
 }
 #: the isolated collision of `snoflo collide` and `calibrate` (solver.collision), a kind too
 COLLISION = "collision"
-#: cold compile of each kind on two cores, rounded up (bench.compile measures them) [s]
+#: cold compile of each kind, rounded up from the slower of bench.compile's runs here [s]
 COMPILE_S = {
     "verlet": 25,
     "snoflo1988": 25,
-    "verlet-threaded": 35,
-    "snoflo1988-threaded": 35,
-    "event-driven": 25,
-    "event-driven-cells": 25,
-    COLLISION: 15,
+    "verlet-threaded": 45,
+    "snoflo1988-threaded": 45,
+    "event-driven": 20,
+    "event-driven-cells": 20,
+    COLLISION: 25,
 }
 
 

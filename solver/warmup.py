@@ -38,15 +38,21 @@ def compile_kind(kind: str) -> float:
 
 
 ALL_KINDS = (*kinds.KINDS, kinds.COLLISION)
+#: the order they are compiled in: one soft loop beside the event-driven one first, so that the
+#: other soft kinds and the collision load its cached units (a force evaluation, a list build,
+#: the steps) instead of compiling them again, two processes at the same time
+ORDER = ("verlet", "event-driven", "snoflo1988", "event-driven-cells", "verlet-threaded",
+         "snoflo1988-threaded", kinds.COLLISION)  # fmt: skip
 
 
 def warm_up(
     workers: int | None = None, report: Callable[[str, float], None] | None = None
 ) -> float:
-    """Compile every kind, `workers` processes at once (default: one per core), the longest
-    first; `report(kind, seconds)` as each is done. Returns the wall time [s]."""
+    """Compile every kind, `workers` processes at once (default: one per core), in ORDER;
+    `report(kind, seconds)` as each is done. Returns the wall time [s]."""
     started = time.perf_counter()
-    order = sorted(ALL_KINDS, key=lambda k: -kinds.COMPILE_S[k])
+    assert sorted(ORDER) == sorted(ALL_KINDS)
+    order = ORDER
     workers = workers or os.cpu_count() or 1
     context = multiprocessing.get_context("spawn")  # no Numba state inherited from a fork
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
