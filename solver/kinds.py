@@ -65,11 +65,14 @@ def soft_kind(config: RunConfig) -> str:
 def kinds_of(config: RunConfig) -> list[str]:
     """The kinds a run of `config` may use: its event-driven loop where it starts with hard
     disks and, unless it is event-driven throughout, its soft loop (numerics.method = "auto"
-    may hand over)."""
+    may hand over); and the isolated collision that finds a step of numerics.dt = "auto"."""
+    found = [COLLISION] if config.numerics.dt == "auto" else []
     if not config.starts_event_driven:
-        return [soft_kind(config)]
+        return [soft_kind(config), *found]
     hard = "event-driven-cells" if method_choice.uses_cells(config) else "event-driven"
-    return [hard] if config.numerics.method == "event_driven" else [hard, soft_kind(config)]
+    if config.numerics.method == "event_driven":
+        return [hard, *found]
+    return [hard, soft_kind(config), *found]
 
 
 @lru_cache(maxsize=1)

@@ -85,6 +85,8 @@ def test_an_auto_run_names_both_kinds_it_may_compile(monkeypatch):
         {"numerics": {"method": "auto"}, "drive": {"overburden": 2000, "shear_speed_d_per_s": 1e4}}
     )
     assert kinds.kinds_of(auto) == ["event-driven", "verlet"]
+    stepped = RunConfig.model_validate({"numerics": {"dt": "auto"}})
+    assert kinds.kinds_of(stepped) == ["verlet", "collision"]
     out = io.StringIO()
     progress.compile_notice(auto, out)
     assert "for event-driven runs" in out.getvalue()
