@@ -23,10 +23,12 @@ from .geometry import min_image, wall_position
 from .grains import (
     add_torque,
     clear_torques,
+    equal_smooth,
     gather_torque,
     grains_of,
     pair_law,
     radius_of,
+    smooth,
     spill_torque,
     tangential_energy,
     tangential_force,
@@ -200,8 +202,12 @@ def _evaluate_part_call(
 ):  # fmt: skip
     """`_evaluate_part` as a real call from the threaded loop: inlined into a `prange` body it
     ran 10 % slower at 10^5 disks (measured), as a call it runs the serial build."""
-    _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
-                   spills, spans, report, g)  # fmt: skip
+    if equal_smooth(g.radius, g.omega):  # see solver.grains.smooth
+        _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
+                       spills, spans, report, smooth(g))  # fmt: skip
+    else:
+        _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
+                       spills, spans, report, g)  # fmt: skip
 
 
 @inlined
@@ -333,8 +339,13 @@ def evaluate_forces(st, prm, ws, h, half):
     g = grains_of(st, ws, h, half)
     if prm.parts == 1:
         n_pairs = st.counters[0].n_pairs
-        _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
-                       prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0], g)  # fmt: skip
+        if equal_smooth(g.radius, g.omega):  # see solver.grains.smooth
+            _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
+                           prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0],
+                           smooth(g))  # fmt: skip
+        else:
+            _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
+                           prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0], g)  # fmt: skip
     else:
         _evaluate_on_threads(ws.threads, st, prm, ws, g)
         _combine_parts(ws.parts, ws.ev[0])

@@ -52,6 +52,23 @@ def grains_of(st, ws, h, half):
 
 
 @inlined
+def equal_smooth(radius, omega):
+    """Whether a scene's disks are all of diameter d and frictionless (no radii, no spins)."""
+    return not (has(radius) or has(omega))
+
+
+@inlined
+def smooth(g):
+    """Grains `g` of equal smooth disks with every optional field sliced to length 0: the same
+    types, but lengths the compiler knows. A loop called once with `smooth(g)` under an
+    `equal_smooth` test and once with `g` compiles twice, the first copy with none of the
+    optional fields' tests (the per-pair tests of one shared copy cost a nine-disk step a
+    fifth of its instructions, counted)."""
+    return Grains(g.radius[:0], g.tan[:0], g.omega[:0], g.alpha[:0], g.trq[:0],
+                  g.spill_trq[:0], g.vel, g.acc, g.h, g.half)  # fmt: skip
+
+
+@inlined
 def mass_weighted(radius, i, d, value):
     """value (m_i / m): as it is for equal disks, times (2 r_i / d)^2 with sizes."""
     if not has(radius):

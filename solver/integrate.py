@@ -16,7 +16,16 @@ from numba import prange
 
 from .forces import part_bounds
 from .geometry import wrap
-from .grains import grains_of, mass_of, mass_weighted, spin_drift, spin_free, spin_kick
+from .grains import (
+    equal_smooth,
+    grains_of,
+    mass_of,
+    mass_weighted,
+    smooth,
+    spin_drift,
+    spin_free,
+    spin_kick,
+)
 from .jit import inlined, threaded_kernel, threads_only, unit
 from .neighbours import moved_far, top_far
 
@@ -30,6 +39,18 @@ def outside_cell(x, y, y_top):
 
 @inlined
 def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part, radius,
+                omega, alpha, frc):  # fmt: skip
+    """`_move_range`, in a copy of its own for equal smooth disks (see solver.grains.smooth)."""
+    if equal_smooth(radius, omega):
+        _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part,
+                    radius[:0], omega[:0], alpha[:0], frc)  # fmt: skip
+    else:
+        _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part,
+                    radius, omega, alpha, frc)  # fmt: skip
+
+
+@inlined
+def _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part, radius,
                 omega, alpha, frc):  # fmt: skip
     """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `drift`, their velocities (and spins)
     by a h (the 1988 update, whose accelerations `acc` [m/s^2] are first set here from the
@@ -144,6 +165,15 @@ def top_acceleration(fy, prm):
 
 @inlined
 def _kick_disks(lo, hi, vel, acc, frc, prm, h, g):
+    """`_kick_range`, in a copy of its own for equal smooth disks (see solver.grains.smooth)."""
+    if equal_smooth(g.radius, g.omega):
+        _kick_range(lo, hi, vel, acc, frc, prm, h, smooth(g))
+    else:
+        _kick_range(lo, hi, vel, acc, frc, prm, h, g)
+
+
+@inlined
+def _kick_range(lo, hi, vel, acc, frc, prm, h, g):
     """Verlet's second half-kick of disks lo..hi-1 with the new forces `frc` [N] (and, with
     friction, of their spins with the torques `g.trq`)."""
     g_d = prm.g_disks
@@ -180,6 +210,15 @@ def kick_disks(st, prm, ws, h):
 
 @inlined
 def _accelerate_disks(lo, hi, acc, frc, prm, g):
+    """`_accelerate_range`, in a copy of its own for equal smooth disks (solver.grains.smooth)."""
+    if equal_smooth(g.radius, g.omega):
+        _accelerate_range(lo, hi, acc, frc, prm, smooth(g))
+    else:
+        _accelerate_range(lo, hi, acc, frc, prm, g)
+
+
+@inlined
+def _accelerate_range(lo, hi, acc, frc, prm, g):
     """Accelerations [m/s^2] of disks lo..hi-1 from the forces `frc` [N] and gravity (and
     their angular accelerations from the torques `g.trq`)."""
     g_d = prm.g_disks
