@@ -62,8 +62,8 @@ def smooth(g):
     """Grains `g` of equal smooth disks with every optional field sliced to length 0: the same
     types, but lengths the compiler knows. A loop called once with `smooth(g)` under an
     `equal_smooth` test and once with `g` compiles twice, the first copy with none of the
-    optional fields' tests (the per-pair tests of one shared copy cost a nine-disk step a
-    fifth of its instructions, counted)."""
+    optional fields' tests, which LLVM does not take out of a long loop by itself (see
+    docs/development.md)."""
     return Grains(g.radius[:0], g.tan[:0], g.omega[:0], g.alpha[:0], g.trq[:0],
                   g.spill_trq[:0], g.vel, g.acc, g.h, g.half)  # fmt: skip
 
