@@ -202,7 +202,17 @@ def _evaluate_part_call(
 ):  # fmt: skip
     """`_evaluate_part` as a real call from the threaded loop: inlined into a `prange` body it
     ran 10 % slower at 10^5 disks (measured), as a call it runs the serial build."""
-    if equal_smooth(g.radius, g.omega):  # see solver.grains.smooth
+    _evaluate_part_of(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
+                      spills, spans, report, g)  # fmt: skip
+
+
+@inlined
+def _evaluate_part_of(
+    c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
+    g,
+):  # fmt: skip
+    """`_evaluate_part`, in a copy of its own for equal smooth disks (solver.grains.smooth)."""
+    if equal_smooth(g.radius, g.omega):
         _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
                        spills, spans, report, smooth(g))  # fmt: skip
     else:
@@ -339,13 +349,8 @@ def evaluate_forces(st, prm, ws, h, half):
     g = grains_of(st, ws, h, half)
     if prm.parts == 1:
         n_pairs = st.counters[0].n_pairs
-        if equal_smooth(g.radius, g.omega):  # see solver.grains.smooth
-            _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
-                           prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0],
-                           smooth(g))  # fmt: skip
-        else:
-            _evaluate_part(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
-                           prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0], g)  # fmt: skip
+        _evaluate_part_of(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
+                          prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0], g)  # fmt: skip
     else:
         _evaluate_on_threads(ws.threads, st, prm, ws, g)
         _combine_parts(ws.parts, ws.ev[0])
