@@ -1,17 +1,22 @@
-"""Checkpoints: the complete solver state and run record, written atomically, kept in pairs.
+"""Checkpoints: the complete solver state and the head of the run record, written
+atomically, kept in pairs.
 
 ckpt-<seq>.h5  attrs: meta (JSON: format, seq, time [s], record, config_hash, trajectory_hash,
                version, wall_time [s], snapshot_frames), checksum (SHA-256 over every array
                and the meta text)
   state/<field>             every array of solver.state.SolverState (records as compound types)
-  profiles/<name>           (intervals, bins) profiles of the completed intervals
 
-Format 1 (SNOFLO 0.1.x) stored the records as plain vectors; it is read and converted
-(solver.state.state_from_arrays), so its runs resume bit for bit.
+The record is its head only: how many intervals are complete, the open interval's start and
+start energies, a hand-over. The completed intervals themselves are the results file's
+committed rows, which the runner writes before the checkpoint that counts them, so a
+checkpoint costs the same at the first interval and at the ten-thousandth. Formats 1 (SNOFLO
+0.1.x, records as plain vectors) and 2 (every completed interval copied into each
+checkpoint, with profiles/<name>) are read as well, so their runs resume bit for bit.
 
 A checkpoint is written to a temporary file in the run directory, fsynced, renamed onto its
 final name and the directory fsynced; the newest two are kept. Loading takes the newest one
-whose checksum holds and warns about each newer one it had to pass over.
+that is whole and warns, naming each newer one it passed over and why; an error that is not
+damage (a bug) is raised, never taken for a corrupt file.
 """
 
 from __future__ import annotations
@@ -31,16 +36,26 @@ from snoflo.solver.run import RunRecord
 from snoflo.solver.state import SolverState, state_from_arrays
 
 from .atomic import atomic_path
+from .results import RESULTS_NAME, read_results
 
-FORMAT = "snoflo-checkpoint-2"
-#: formats this version reads: its own and 0.1.x's
-READABLE = (FORMAT, "snoflo-checkpoint-1")
+FORMAT = "snoflo-checkpoint-3"
+#: formats this version reads: its own, the full-record one before it and 0.1.x's
+READABLE = (FORMAT, "snoflo-checkpoint-2", "snoflo-checkpoint-1")
 KEEP = 2
 _NAME = re.compile(r"^ckpt-(\d{8})\.h5$")
 
 
 class CheckpointWarning(UserWarning):
     """A checkpoint was unreadable or corrupt and an older one is used instead."""
+
+
+class CheckpointDamaged(ValueError):
+    """A checkpoint that cannot be used: not whole, not ours, or counting results not there."""
+
+
+#: what reading a damaged file raises: h5py cannot open it or lacks a dataset or attribute
+#: (OSError, KeyError), its meta is not JSON, or CheckpointDamaged
+DAMAGE = (OSError, KeyError, json.JSONDecodeError, CheckpointDamaged)
 
 
 class Checkpoint(NamedTuple):
@@ -53,27 +68,19 @@ class Checkpoint(NamedTuple):
     meta: dict  #: config_hash, version, wall_time [s], snapshot_frames, time [s]
 
 
-def _record_json(record: RunRecord) -> str:
-    rows = [iv["measurements"] for iv in record.intervals]
+def record_head(record: RunRecord) -> str:
+    """The part of a run record a checkpoint holds (JSON): the completed intervals' count
+    (their rows are the results file's), the open interval's start, start energies and a
+    hand-over."""
     return json.dumps(
         {
-            "rows": rows,
+            "intervals": len(record.intervals),
             "interval_start": record.interval_start,
             "start_energy": list(record.start_energy),
             "handover": record.handover,
         },
         sort_keys=True,
     )
-
-
-def _profile_arrays(record: RunRecord) -> dict[str, np.ndarray]:
-    if not record.intervals:
-        return {}
-    out = {"y_d": np.asarray(record.intervals[0]["profiles"]["y_d"])}
-    for name in record.intervals[0]["profiles"]:
-        if name != "y_d":
-            out[name] = np.array([iv["profiles"][name] for iv in record.intervals])
-    return out
 
 
 def _checksum(state_arrays: dict, profiles: dict, attrs: dict) -> str:
@@ -107,26 +114,19 @@ class CheckpointWriter:
         self.kept = [p for _, p in sorted(checkpoint_paths(self.dir))]  # oldest first
         self.seq = checkpoint_paths(self.dir)[0][0] if self.kept else 0
 
-    def write(self, state: SolverState, record: RunRecord, meta: dict) -> Path:
-        """Write the next checkpoint atomically; returns its path."""
+    def write(self, state: SolverState, head: str, meta: dict) -> Path:
+        """Write the next checkpoint of `state` and the record_head `head` atomically;
+        returns its path. The results file must already hold the intervals `head` counts."""
         self.seq += 1
         arrays = state.arrays()
-        profiles = _profile_arrays(record)
-        attrs = {
-            "format": FORMAT,
-            "seq": self.seq,
-            "time": state.time,
-            "record": _record_json(record),
-            **meta,
-        }
+        attrs = {"format": FORMAT, "seq": self.seq, "time": state.time, "record": head, **meta}
         final = self.dir / f"ckpt-{self.seq:08d}.h5"
         with atomic_path(final) as tmp, h5py.File(tmp, "w", libver="latest") as f:
-            for group, data in (("state", arrays), ("profiles", profiles)):
-                g = f.create_group(group)
-                for name, a in data.items():
-                    g.create_dataset(name, data=a)
+            g = f.create_group("state")
+            for name, a in arrays.items():
+                g.create_dataset(name, data=a)
             f.attrs["meta"] = json.dumps(attrs, sort_keys=True)
-            f.attrs["checksum"] = _checksum(arrays, profiles, attrs)
+            f.attrs["checksum"] = _checksum(arrays, {}, attrs)
         self.kept.append(final)
         while len(self.kept) > KEEP:
             self.kept.pop(0).unlink(missing_ok=True)
@@ -135,25 +135,57 @@ class CheckpointWriter:
 
 def write_checkpoint(run_dir: Path, state: SolverState, record: RunRecord, meta: dict) -> Path:
     """Write one checkpoint into `run_dir` (next in sequence) and keep the newest KEEP."""
-    return CheckpointWriter(run_dir).write(state, record, meta)
+    return CheckpointWriter(run_dir).write(state, record_head(record), meta)
 
 
-def _read(path: Path) -> Checkpoint:
+class _Results:
+    """The results file's committed rows as a record's intervals, read once when needed."""
+
+    def __init__(self, run_dir: Path):
+        self.dir = Path(run_dir)
+        self.read: dict | None = None
+
+    def intervals(self, count: int) -> list[dict]:
+        if count == 0:
+            return []
+        if self.read is None:
+            try:
+                self.read = read_results(self.dir)
+            except FileNotFoundError:
+                raise CheckpointDamaged(
+                    f"it counts {count} intervals; there is no {RESULTS_NAME}"
+                ) from None
+        rows, profiles = self.read["intervals"], self.read["profiles"]
+        if len(rows) < count:
+            raise CheckpointDamaged(
+                f"it counts {count} intervals; {RESULTS_NAME} holds {len(rows)}"
+            )
+        return [_interval(rows[k], profiles, k) for k in range(count)]
+
+
+def _interval(row: dict, profiles: dict, k: int) -> dict:
+    prof = {"y_d": profiles["y_d"], **{n: profiles[n][k] for n in profiles if n != "y_d"}}
+    return {"measurements": row, "profiles": prof}
+
+
+def _read(path: Path, results: _Results) -> Checkpoint:
     with h5py.File(path, "r") as f:
         attrs = json.loads(f.attrs["meta"])
         stored = f.attrs["checksum"]
         arrays = {name: f[f"state/{name}"][()] for name in f["state"]}
         profiles = {name: f[f"profiles/{name}"][()] for name in f.get("profiles", {})}
     if attrs.get("format") not in READABLE:
-        raise ValueError(f"not a checkpoint of the formats {', '.join(READABLE)}")
+        raise CheckpointDamaged(f"not a checkpoint of the formats {', '.join(READABLE)}")
     if _checksum(arrays, profiles, attrs) != stored:
-        raise ValueError("checksum mismatch")
+        raise CheckpointDamaged("checksum mismatch")
     rec = json.loads(attrs.pop("record"))
-    intervals = []
-    for k, row in enumerate(rec["rows"]):
-        row.setdefault("kernel_version", UNRECORDED_KERNEL_VERSION)
-        prof = {"y_d": profiles["y_d"], **{n: profiles[n][k] for n in profiles if n != "y_d"}}
-        intervals.append({"measurements": row, "profiles": prof})
+    if "rows" in rec:  # formats 1 and 2: the completed intervals are in the checkpoint
+        intervals = []
+        for k, row in enumerate(rec["rows"]):
+            row.setdefault("kernel_version", UNRECORDED_KERNEL_VERSION)
+            intervals.append(_interval(row, profiles, k))
+    else:
+        intervals = results.intervals(int(rec["intervals"]))
     record = RunRecord(
         intervals=intervals,
         interval_start=rec["interval_start"],
@@ -164,13 +196,15 @@ def _read(path: Path) -> Checkpoint:
 
 
 def load_latest(run_dir: Path) -> Checkpoint | None:
-    """The newest valid checkpoint, or None if the directory has none."""
+    """The newest usable checkpoint, or None if the directory has none; RuntimeError when
+    every one is damaged."""
     failures = []
+    results = _Results(run_dir)
     for _, path in checkpoint_paths(run_dir):
         try:
-            ckpt = _read(path)
-        except Exception as err:  # a truncated file fails in h5py, a flipped byte in the checksum
-            failures.append(f"{path.name} ({err})")
+            ckpt = _read(path, results)
+        except DAMAGE as err:  # a truncated file fails in h5py, a flipped byte in the checksum
+            failures.append(f"{path.name} ({type(err).__name__}: {err})")
             continue
         for bad in failures:
             warnings.warn(

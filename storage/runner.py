@@ -1,15 +1,15 @@
 """Running a config into a run directory, resumable at every checkpoint.
 
-At each boundary of the schedule: a snapshot if due, then the checkpoint (state and record),
-then, at an interval end, the results file. The writes run in this order on a background
-thread from copies of the state, while the next stretch is computed. A crash between two
-writes leaves a checkpoint that knows more than the results file; a resume rewrites the
-results from the checkpoint first.
+At each boundary of the schedule: a snapshot if due, then, at an interval end, its row in
+the results file, then the checkpoint (state and the record's head, which counts the rows).
+The writes run in this order on a background thread from copies of the state, while the
+next stretch is computed. A crash between two writes leaves a results file with rows the
+newest checkpoint does not count; a resume uncounts them and computes them again, bit for
+bit.
 """
 
 from __future__ import annotations
 
-import copy
 import time
 from pathlib import Path
 
@@ -22,7 +22,7 @@ from snoflo.solver.run import ProgressFn, Simulation
 from snoflo.solver.schedule import Boundary
 
 from .background import OrderedWriter
-from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest
+from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest, record_head
 from .results import ResultsFile
 from .rundir import package_version, read_config, write_config
 from .trajectory import TrajectoryWriter, wall_positions
@@ -129,11 +129,13 @@ class _DirectoryRun:
     def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
         if boundary.snapshot and self.trajectory is not None:
             self._snapshot()
+        if boundary.interval_end:
+            self.append_results()
         if boundary.checkpoint:
             self.writer.submit(
                 self.checkpoints.write,
                 sim.state.copy(),
-                copy.deepcopy(sim.record),
+                record_head(sim.record),
                 {
                     "config_hash": self.config.content_hash(),
                     "trajectory_hash": self.config.trajectory_hash(),
@@ -142,8 +144,6 @@ class _DirectoryRun:
                     "snapshot_frames": self.frames,
                 },
             )
-        if boundary.interval_end:
-            self.append_results()
 
     def run(self, progress: ProgressFn | None) -> dict:
         try:

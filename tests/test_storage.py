@@ -17,7 +17,7 @@ import pytest
 from conftest import thesis
 
 from snoflo.solver import Simulation
-from snoflo.solver.outputs import KERNEL_VERSION
+from snoflo.solver.outputs import KERNEL_VERSION, UNRECORDED_KERNEL_VERSION
 from snoflo.solver.state import SolverState
 from snoflo.storage import atomic as atomic_module
 from snoflo.storage import checkpoint as ckpt_module
@@ -27,7 +27,7 @@ from snoflo.storage.checkpoint import (
     load_latest,
     write_checkpoint,
 )
-from snoflo.storage.results import read_results
+from snoflo.storage.results import ResultsFile, read_results
 from snoflo.storage.rundir import read_config
 from snoflo.storage.runner import RunDirectoryError, resume_directory, run_to_directory
 
@@ -107,6 +107,13 @@ def test_every_state_array_round_trips(tmp_path, extra):
     sim.advance_to(0.012)
     sim.close_interval()
     sim.advance_to(0.015)
+    config = sim.config
+    meta = {"config": config.model_dump(mode="json"), "config_hash": config.content_hash(),
+            "status": "running", "wall_time": 0.0}  # fmt: skip
+    rows = [iv["measurements"] for iv in sim.record.intervals]
+    profiles = [iv["profiles"] for iv in sim.record.intervals]
+    # the checkpoint counts the interval; its row is the results file's
+    ResultsFile(tmp_path, meta, 5, sim.record.intervals[0]["profiles"]["y_d"], rows, profiles)
     write_checkpoint(tmp_path, sim.state, sim.record, {"wall_time": 1.5, "tag": "x"})
     back = load_latest(tmp_path)
     assert back.state._fields == SolverState._fields
@@ -273,6 +280,49 @@ def test_a_run_directory_of_0_1_extends_bit_for_bit(name, tmp_path):
     )
 
 
+def test_a_directory_of_checkpoint_format_2_extends_bit_for_bit(tmp_path):
+    """Format 2 copied every completed interval into each checkpoint; its runs go on."""
+    old, ref = tmp_path / "old", tmp_path / "ref"
+    shutil.copytree(FIXTURES / "v0.4-checkpoint-2", old)
+    with h5py.File(checkpoint_paths(old)[0][1]) as f:
+        assert json.loads(f.attrs["meta"])["format"] == "snoflo-checkpoint-2"
+    resume_directory(old, duration=0.4)
+    run_to_directory(read_config(old), ref)
+    assert_same_run(old, ref)
+    with h5py.File(checkpoint_paths(old)[0][1]) as f:
+        assert json.loads(f.attrs["meta"])["format"] == ckpt_module.FORMAT
+        assert "profiles" not in f  # the rows are the results file's now
+
+
+def test_a_checkpoint_counting_rows_the_results_file_lost_is_passed_over(tmp_path):
+    """The newest checkpoint counts two intervals; a results file cut back to one row makes
+    it unusable (named), and the run resumes from the older one and ends the same."""
+    run_dir, ref = tmp_path / "run", tmp_path / "ref"
+    cfg = config(duration=0.3, checkpoint_every=0.1)
+    run_to_directory(cfg, ref)
+    run_to_directory(cfg.with_duration(0.2), run_dir)
+    with h5py.File(run_dir / "results.h5", "r+") as f:
+        f.attrs["status"] = "running"
+    paths = [p for _, p in checkpoint_paths(run_dir)]
+    with h5py.File(paths[0]) as f:
+        assert json.loads(json.loads(f.attrs["meta"])["record"])["intervals"] == 2
+    with h5py.File(run_dir / "results.h5", "r+") as f:
+        f.attrs.modify("committed_intervals", np.int64(1))
+    with pytest.warns(CheckpointWarning, match=rf"{paths[0].name} \(CheckpointDamaged: it "
+                      r"counts 2 intervals; results.h5 holds 1\)"):  # fmt: skip
+        resume_directory(run_dir, duration=0.3)
+    assert_same_run(run_dir, ref)
+
+
+def test_a_bug_in_reading_a_checkpoint_is_raised_not_taken_for_damage(reference, monkeypatch):
+    def broken(arrays):
+        raise TypeError("a bug")
+
+    monkeypatch.setattr(ckpt_module, "state_from_arrays", broken)
+    with pytest.raises(TypeError, match="a bug"):
+        load_latest(reference)
+
+
 def test_a_results_file_without_a_column_of_this_version_is_made_anew(tmp_path):
     """A running results file of an older version lacks the columns added since (here the
     kernels' version): a resume writes the file anew from the checkpoint, with them."""
@@ -284,7 +334,8 @@ def test_a_results_file_without_a_column_of_this_version_is_made_anew(tmp_path):
     assert [row["kernel_version"] for row in read_results(run_dir)["intervals"]] == [1, 1]
     resume_directory(run_dir)  # the same config: only the file's columns keep it from reuse
     with h5py.File(run_dir / "results.h5") as f:
-        assert list(f["intervals/kernel_version"][()]) == [KERNEL_VERSION] * 2
+        # the rows are the file's: their version, which it did not record, stays unrecorded
+        assert list(f["intervals/kernel_version"][()]) == [UNRECORDED_KERNEL_VERSION] * 2
 
 
 def test_a_directory_refuses_a_second_run_and_another_config(reference, tmp_path):
