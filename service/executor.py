@@ -36,8 +36,9 @@ class Interrupted(Exception):
 class Progress:
     """Latest progress of a running job, written by the solver thread, read by the heartbeat."""
 
-    def __init__(self, start_time: float, duration: float):
+    def __init__(self, start_time: float, duration: float, stopping: threading.Event | None = None):
         self.lock = threading.Lock()
+        self.stopping = stopping  #: the worker's own stop (SIGTERM), seen at every report
         self.sim_time = start_time
         self.duration = duration
         self.started = time.perf_counter()
@@ -60,6 +61,8 @@ class Progress:
                     self.eta_s = (self.duration - sim_time) / rate if rate > 0 else None
             self.sim_time = sim_time
             reason = self.stop_reason
+        if reason is None and self.stopping is not None and self.stopping.is_set():
+            reason = "shutdown"
         if reason:
             raise Interrupted(reason)
 
@@ -131,7 +134,7 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
         reason = " ".join(str(err).split())[:500]
         registry.finish(run_id, owner, JobStatus.failed, f"invalid config: {reason}")
         return JobStatus.failed.value
-    progress = Progress(row["sim_time"], config.run.duration)
+    progress = Progress(row["sim_time"], config.run.duration, stopping)
     done = threading.Event()
     beat = threading.Thread(
         target=_heartbeat,

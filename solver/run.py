@@ -8,6 +8,7 @@ the boundaries of `solver.schedule`, turns the kernel's sums into measurements a
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -26,8 +27,13 @@ from .schedule import Boundary, schedule
 from .state import SolverState, initial_state, soft_state
 from .workspace import make_workspace
 
-#: steps and jumps per kernel call: progress is reported between calls
+#: most steps and jumps per kernel call of the soft method
 EVENTS_PER_CALL = 500_000
+#: wall time a soft kernel call is sized to [s]: progress is reported, and a cancel or stop
+#: honoured, between calls; the soft kernels give the same bits for any call size
+CALL_SECONDS = 0.25
+#: events of the first soft call, from which the next call's size is measured
+FIRST_CALL_EVENTS = 64
 #: the event-driven method's collisions per call are at least this many per free disk: a
 #: call in cells starts by predicting every disk's next event, which a call should outlast
 COLLISIONS_PER_DISK_PER_CALL = 10
@@ -94,6 +100,8 @@ class Simulation:
         elif fresh:
             self.prime()
         self.record = record if record is not None else RunRecord(start_energy=self.energies())
+        #: events of the next soft kernel call (solver.run.CALL_SECONDS)
+        self.call_events = min(FIRST_CALL_EVENTS, EVENTS_PER_CALL)
 
     def _grow_list(self) -> None:
         self.state = _grown(self.state)
@@ -149,7 +157,13 @@ class Simulation:
             elif progress is not None and self.state.event_driven:
                 progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
-            code = advance(self.state, self.params, self.workspace, info, t_end, EVENTS_PER_CALL)
+            counters = self.state.counters[0]
+            before = int(counters["steps"]) + int(counters["jumps"])
+            started = time.perf_counter()
+            code = advance(self.state, self.params, self.workspace, info, t_end,
+                           self.call_events)  # fmt: skip
+            self._size_calls(int(counters["steps"]) + int(counters["jumps"]) - before,
+                             time.perf_counter() - started)  # fmt: skip
             kinds.mark_compiled(kinds.soft_kind(self.config))
             if code == FAIL_LIST_OVERFLOW:
                 # a Verlet step that overflowed after its move is pending: the next call
@@ -161,6 +175,16 @@ class Simulation:
             if progress is not None:
                 counters = self.state.counters[0]
                 progress(self.time, int(counters["steps"]), int(counters["jumps"]))
+
+    def _size_calls(self, events: int, seconds: float) -> None:
+        """The next soft call's events: CALL_SECONDS at the rate of the call just made
+        (at most eight times as many as it had, at most EVENTS_PER_CALL)."""
+        if events <= 0 or seconds <= 0.0:
+            return
+        target = int(CALL_SECONDS * events / seconds)
+        self.call_events = max(
+            FIRST_CALL_EVENTS, min(target, 8 * self.call_events, EVENTS_PER_CALL)
+        )
 
     def _hand_over(self, failure: SolverFailure) -> None:
         """Continue with the soft method from the current state: where the event-driven one

@@ -29,14 +29,29 @@ def test_same_config_same_bits(short_thesis):
         assert np.array_equal(x, y)
 
 
-def test_kernel_call_size_does_not_change_the_run(short_thesis, monkeypatch):
-    ref = Simulation(short_thesis)
-    ref.advance_to(0.005)
-    monkeypatch.setattr(run_module, "EVENTS_PER_CALL", 997)
-    chunked = Simulation(short_thesis)
-    chunked.advance_to(0.005)
-    for x, y in zip(ref.state, chunked.state, strict=True):
-        assert np.array_equal(x, y)
+@pytest.mark.parametrize(
+    "extra",
+    [{}, {"numerics": {"integrator": "snoflo1988", "contact_law": "snoflo1988"}},
+     {"particles": {"friction": 0.4}, "scene": {"polydispersity": 0.2}}],
+    ids=["thesis", "faithful", "rough-polydisperse"],
+)  # fmt: skip
+def test_kernel_call_size_does_not_change_the_run(extra, monkeypatch):
+    """Calls are sized by wall time (solver.run.CALL_SECONDS), so their size must not
+    matter: one size throughout, another, and the timed sizes give the same bits."""
+    config = thesis(**extra, drive={"overburden": 40000}, run={"duration": 0.01, "interval": 0.01})
+    states = []
+    for fixed in (500_000, 997, None):
+        if fixed is not None:
+            monkeypatch.setattr(run_module, "EVENTS_PER_CALL", fixed)
+            monkeypatch.setattr(run_module, "FIRST_CALL_EVENTS", fixed)
+        else:
+            monkeypatch.undo()
+        sim = Simulation(config)
+        sim.advance_to(0.005)
+        states.append(sim.state)
+    for chunked in states[1:]:
+        for x, y in zip(states[0], chunked, strict=True):
+            assert np.array_equal(x, y)
 
 
 @pytest.mark.parametrize("scene", [{}, {"width": 10, "rows": 4, "cols": 10}])  # pairs, cells
