@@ -11,6 +11,7 @@ import math
 
 from snoflo.solver.config import RunConfig
 from snoflo.solver.outputs import RHEOLOGY_MEASUREMENTS, TABLE_COLUMNS
+from snoflo.solver.sections import one_line
 from snoflo.solver.summary import mean_and_error
 from snoflo.storage.summary import load_summary
 
@@ -47,10 +48,22 @@ def expand(base: RunConfig, vary: dict[str, list]) -> list[tuple[dict, RunConfig
         if "particles.restitution" in setting:
             data["particles"]["k_unload"] = None
         try:
-            out.append((setting, RunConfig.model_validate(data)))
+            config = RunConfig.model_validate(data)
         except ValueError as err:
-            raise ValueError(f"vary: the combination {setting} is invalid: {err}") from None
+            raise ValueError(
+                f"vary: the combination {setting} is invalid: {one_line(err)}"
+            ) from None
+        # the setting as the config holds it: the values of the table and its plots
+        held = config.model_dump(mode="json")
+        out.append(({name: get_dotted(held, name) for name in setting}, config))
     return out
+
+
+def get_dotted(data: dict, path: str):
+    """data['a']['b'] for path 'a.b'."""
+    for key in path.split("."):
+        data = data[key]
+    return data
 
 
 def with_summaries(

@@ -75,8 +75,8 @@ def describe(code: int, info, config: RunConfig, hard_disks: bool = False) -> So
     at = f"at t = {t:.6g} s"
     if code == codes.FAIL_OVERLAP:
         msg = (
-            f"overlap {value / d:.4g} d exceeds {config.numerics.overlap_limit:.2f} d {at}: "
-            f"{_dt_hint(config)}"
+            f"overlap {value / d:.4g} d exceeds the limit of "
+            f"{config.numerics.overlap_limit:.4g} d {at}: {_dt_hint(config)}"
         )
     elif code == codes.FAIL_NONFINITE:
         who = "the top block" if index < 0 else f"disk {index}"

@@ -33,11 +33,24 @@ DEFAULT_MAX_ELASTIC_FRACTION = 0.35
 DEFAULT_MAX_COLLISION_RATE = 0.5
 
 
+def one_line(err: ValueError) -> str:
+    """A rejected config's reasons on one line: 'field.path: message; ...' for a pydantic
+    ValidationError (no input dump, no links), the message's words for any other."""
+    if isinstance(err, ValidationError):
+        reasons = []
+        for e in err.errors(include_url=False, include_input=False):
+            where = ".".join(str(part) for part in e["loc"])
+            reasons.append(f"{where}: {e['msg']}" if where else e["msg"])
+        return "; ".join(" ".join(r.split()) for r in reasons)
+    return " ".join(str(err).split())
+
+
 class Section(BaseModel):
-    """A frozen section of a config: unknown fields, NaN and infinities are refused."""
+    """A frozen section of a config: unknown fields, NaN, infinities and values of another
+    type (a boolean or a string for a number, a number for a boolean) are refused."""
 
     # NaN and infinities are refused in every field: no bound can be checked against them
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 class SceneConfig(Section):

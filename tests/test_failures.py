@@ -75,9 +75,16 @@ def test_coincident_disks_fail_as_a_named_overlap(integrator):
     the kernel is what the 1988 step raised before the numpy error model)."""
     sim = Simulation(thesis(run=SHORT, numerics={"integrator": integrator}))
     sim.state.pos[1] = sim.state.pos[0]
-    with pytest.raises(SolverFailure, match="overlap 1 d exceeds 0.10 d") as caught:
+    with pytest.raises(SolverFailure, match="overlap 1 d exceeds the limit of 0.1 d") as caught:
         sim.advance_to(1e-5)
     assert caught.value.cause == "overlap"
+
+
+def test_a_small_overlap_limit_is_named_to_its_digits():
+    sim = Simulation(thesis(run=SHORT, drive={"overburden": 40000},
+                            numerics={"overlap_limit": 1.5e-6}))  # fmt: skip
+    with pytest.raises(SolverFailure, match=r"d exceeds the limit of 1\.5e-06 d at t = "):
+        sim.advance_to(1e-3)
 
 
 def test_non_finite_state_is_caught():

@@ -51,7 +51,7 @@ def settings(tmp_path):
 
 @pytest.fixture
 def client(settings):
-    with TestClient(create_app(settings)) as c:
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
         yield c
 
 
@@ -83,7 +83,12 @@ def test_non_finite_numbers_give_422_naming_the_field(client, token):
             errors = strict_json(r.text)["detail"]
             hit = [e for e in errors if e["loc"][-2:] == [section, name]]
             assert hit, (path, section, name, errors)
-            assert hit[0]["msg"] == "Input should be a finite number"
+            # an integer field is refused for its type first, a float field for its value
+            integer = "float" not in str(
+                RunConfig.model_fields[section].annotation.model_fields[name].annotation
+            )
+            expected = "a valid integer" if integer else "a finite number"
+            assert hit[0]["msg"] == f"Input should be {expected}"
             assert hit[0]["input"] in ("NaN", "Infinity", "-Infinity")
         r = post_raw(client, "/sweeps", f'{{"vary": {{"{section}.{name}": [{token}]}}}}')
         assert r.status_code == 422 and strict_json(r.text)["detail"][0]["loc"][:3] == [
@@ -227,7 +232,7 @@ def test_a_solver_failure_reports_its_cause_and_figure_in_one_line(client, setti
 
 def test_total_cost_admission(tmp_path):
     settings = Settings(data_dir=tmp_path)
-    with TestClient(create_app(settings)) as c:
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
         ok = c.post("/runs", json=SHORT)
         est = ok.json()["estimate"]
         assert ok.status_code == 201 and 0 < est["wall_seconds"] < 1
@@ -304,7 +309,9 @@ def test_the_queue_cap_holds_under_concurrent_submits(tmp_path):
 
 @pytest.mark.parametrize("scheme", ["Bearer", "bearer", "BEARER"])
 def test_the_bearer_scheme_is_case_insensitive(settings, scheme):
-    with TestClient(create_app(settings.model_copy(update={"token": "s3cret"}))) as c:
+    with TestClient(
+        create_app(settings.model_copy(update={"token": "s3cret"})), base_url="http://localhost"
+    ) as c:
         assert (
             c.post("/runs", json=SHORT, headers={"Authorization": f"{scheme} s3cret"}).status_code
             == 201

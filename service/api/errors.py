@@ -58,7 +58,7 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
     for err in exc.errors():
         entry = {
             "loc": json_safe(list(err.get("loc", ()))),
-            "msg": json_safe(err.get("msg", "")),
+            "msg": " ".join(json_safe(str(err.get("msg", ""))).split()),
             "type": json_safe(err.get("type", "value_error")),
         }
         if "input" in err:

@@ -8,6 +8,7 @@ from fastapi import APIRouter, HTTPException, Query, Response, status
 from fastapi.responses import FileResponse, PlainTextResponse
 
 from snoflo.solver.config import RunConfig, canonical_json
+from snoflo.solver.sections import one_line
 from snoflo.solver.summary import to_csv, to_json
 from snoflo.storage.results import RESULTS_NAME
 from snoflo.storage.summary import load_summary
@@ -147,7 +148,7 @@ def resume_run(
             config = config.with_duration(body.duration)
         except ValueError as err:
             raise HTTPException(
-                422, [{"loc": ["body", "duration"], "type": "value_error", "msg": str(err)}]
+                422, [{"loc": ["body", "duration"], "type": "value_error", "msg": one_line(err)}]
             ) from None
         admit(config, settings)
     try:
