@@ -146,10 +146,20 @@ def _collision_options(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_serve(args) -> int:
-    from .server import Service, configure
+    import json
 
+    from .server import Service, configure
+    from .settings import Settings
+
+    hosts = [*Settings().allowed_hosts, *args.allowed_host]
+    if args.host not in ("0.0.0.0", "::", "") and args.host not in hosts:  # noqa: S104
+        hosts.append(args.host)  # the name it was bound to
     configure(
-        data_dir=args.data, workers=args.workers, executor=args.executor, scheduler=args.scheduler
+        data_dir=args.data,
+        workers=args.workers,
+        executor=args.executor,
+        scheduler=args.scheduler,
+        allowed_hosts=json.dumps(hosts),
     )
     Service(args.host, args.port, args.workers).serve_forever()
     return 0
@@ -304,6 +314,9 @@ def _add_service_commands(sub) -> None:
         help="local worker processes (default) or a Dask cluster",
     )
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT")
+    p.add_argument("--allowed-host", action="append", default=[], metavar="NAME",
+                   help="a host name clients reach the server by, beside loopback and "
+                   "--host (repeatable; '*' for any)")  # fmt: skip
     p.set_defaults(func=_cmd_serve)
 
     p = sub.add_parser("worker", help="worker processes alone, on a data directory")

@@ -11,6 +11,9 @@ Agg canvas), so the API's worker threads can render side by side.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,18 +46,82 @@ class Frame:
     diameters: np.ndarray | None = None
 
 
-def _open(run_dir: Path) -> h5py.File:
-    path = Path(run_dir) / TRAJECTORY_NAME
+class SnapshotsBusy(OSError):
+    """The snapshot file is being created or rebuilt by its run and cannot be read yet."""
+
+
+@contextmanager
+def _open(run_dir: Path) -> Iterator[h5py.File]:
+    run_dir = Path(run_dir)
+    path = run_dir / TRAJECTORY_NAME
     if not path.exists():
         raise FileNotFoundError(f"{run_dir} has no snapshots (a run writes them with "
                                 "run.snapshot_every)")  # fmt: skip
-    return h5py.File(path, "r", libver="latest", swmr=True)
+    try:
+        f = h5py.File(path, "r", libver="latest", swmr=True)
+    except BlockingIOError as err:  # the writer holds the file before its SWMR mode is on
+        raise SnapshotsBusy(f"{run_dir.name}: the snapshot file is being written") from err
+    with f:
+        if "snoflo/committed_frames" not in f:  # created, not yet laid out
+            raise SnapshotsBusy(f"{run_dir.name}: the snapshot file is being created")
+        yield f
 
 
 def frame_count(run_dir: Path) -> int:
     """Committed snapshots of a run."""
     with _open(run_dir) as f:
         return int(f["snoflo/committed_frames"][0])
+
+
+@dataclass(frozen=True)
+class Snapshots:
+    """What a picture request needs to know before anything is drawn: the committed frames,
+    the first frame with contact forces (None: none has them), and one frame's geometry:
+    cell period, top height, disk diameter [m]."""
+
+    count: int
+    contacts_from: int | None
+    period: float
+    y_top: float
+    d: float
+
+
+def snapshots(run_dir: Path, index: int = 0) -> Snapshots:
+    """The count, contacts and geometry of frame `index` (negative: from the end; clamped
+    into range) of a run."""
+    with _open(run_dir) as f:
+        n = int(f["snoflo/committed_frames"][0])
+        group = f.get("snoflo/contacts")
+        contacts_from = None if group is None else int(group.attrs["from_frame"])
+        if n == 0:
+            return Snapshots(0, contacts_from, 0.0, 0.0, 0.0)
+        k = min(max(index + n if index < 0 else index, 0), n - 1)
+        scale = 1.0 / NM_PER_M if "unit" in f["particles/disks/position/value"].attrs else 1.0
+        period, y_top, d = f["particles/disks/box/edges/value"][k] * scale
+    return Snapshots(n, contacts_from, float(period), float(y_top), float(d))
+
+
+def figure_inches(period: float, y_top: float, d: float,
+                  window: tuple[float, float] | None = None,
+                  width_in: float = 8.0) -> tuple[float, float]:  # fmt: skip
+    """(width, height) [in] of the figure of a frame of this geometry, cropped in x to
+    `window` [d]; the height is infinite for a window too narrow to divide by."""
+    x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
+    y0, y1 = -0.6 * d, y_top + 0.6 * d
+    span = x1 - x0
+    try:
+        height = width_in * (y1 - y0) / span + 0.8 if span > 0 else math.inf
+    except OverflowError:
+        height = math.inf
+    return width_in, height
+
+
+def figure_pixels(inches: tuple[float, float], dpi: float) -> tuple[int, int] | None:
+    """Pixel size of a figure of `inches` at `dpi`; None when it is not finite."""
+    w, h = inches[0] * dpi, inches[1] * dpi
+    if not (math.isfinite(w) and math.isfinite(h)) or w > 1e12 or h > 1e12:
+        return None
+    return round(w), round(h)
 
 
 def frame_times(run_dir: Path) -> list[float]:
@@ -151,7 +218,7 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
     d, period = frame.d, frame.period
     x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
     y0, y1 = -0.6 * d, frame.y_top + 0.6 * d
-    fig = Figure(figsize=(width_in, width_in * (y1 - y0) / (x1 - x0) + 0.8))
+    fig = Figure(figsize=figure_inches(period, frame.y_top, d, window, width_in))
     FigureCanvasAgg(fig)
     ax = fig.subplots()
     ax.set_xlim(x0, x1)
@@ -197,50 +264,94 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
     return fig, ax
 
 
+#: resolution of a single picture and of a film's frames [dots per inch]
+PICTURE_DPI, FILM_DPI = 110, 80
+
+
+def write_frame(run_dir: Path, index: int, out: Path, colour: str = "speed",
+                fmt: str = "png", window: tuple[float, float] | None = None,
+                forces: bool = False) -> Path:  # fmt: skip
+    """Write snapshot `index` of a run as one picture (png or svg) to `out`."""
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"format must be png or svg, not {fmt!r}")
+    fig, _ = draw(read_frame(run_dir, index), colour, window, forces=forces)
+    fig.savefig(out, format=fmt, dpi=PICTURE_DPI)
+    return Path(out)
+
+
 def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
            fmt: str = "png", window: tuple[float, float] | None = None,
            forces: bool = False) -> list[Path]:  # fmt: skip
     """Write every `every`-th frame of a run as frame-NNNNN.png (or .svg); returns the paths."""
-    if fmt not in ("png", "svg"):
-        raise ValueError(f"format must be png or svg, not {fmt!r}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for k in range(0, len(frame_times(run_dir)), max(1, every)):
-        fig, _ = draw(read_frame(run_dir, k), colour, window, forces=forces)
-        path = out_dir / f"frame-{k:05d}.{fmt}"
-        fig.savefig(path, dpi=110)
-        paths.append(path)
-    return paths
+    return [write_frame(run_dir, k, out_dir / f"frame-{k:05d}.{fmt}", colour, fmt, window, forces)
+            for k in range(0, frame_count(run_dir), max(1, every))]  # fmt: skip
+
+
+def _film_figures(run_dir: Path, indices: list[int], colour: str,
+                  window: tuple[float, float] | None, forces: bool):  # fmt: skip
+    """The figures of a film's frames, one at a time, all of the first one's size."""
+    size = None
+    for k in indices:
+        fig, _ = draw(read_frame(run_dir, k), colour, window,
+                      8.0 if size is None else size[0], forces)  # fmt: skip
+        if size is None:
+            size = fig.get_size_inches()
+        fig.set_size_inches(size)
+        yield fig
+
+
+def write_gif(figures, out: Path, fps: int, dpi: int) -> int:
+    """Write figures as an endlessly looping GIF, frame by frame: each is drawn, reduced to
+    its own 256-colour palette and appended to the file, so memory holds one frame at a
+    time whatever the length. Returns the frames written."""
+    from PIL import GifImagePlugin, Image
+
+    duration = round(1000 / fps)
+    count = 0
+    with open(out, "wb") as fh:
+        for fig in figures:
+            fig.set_dpi(dpi)
+            fig.canvas.draw()
+            rgba = fig.canvas.buffer_rgba()
+            image = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw",
+                                     "RGBA", 0, 1).convert("RGB")  # fmt: skip
+            frame = image.quantize(256, method=Image.Quantize.FASTOCTREE)
+            if count == 0:
+                header, _ = GifImagePlugin.getheader(frame, info={"loop": 0, "duration": duration})
+                fh.write(b"".join(header))
+            fh.write(b"".join(GifImagePlugin.getdata(frame, duration=duration,
+                                                     include_color_table=True)))  # fmt: skip
+            count += 1
+        fh.write(b";")  # the GIF trailer
+    return count
 
 
 def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = "speed",
          window: tuple[float, float] | None = None, forces: bool = False,
-         dpi: int = 80) -> tuple[str, Path]:  # fmt: skip
-    """Write a film of the run's frames: .gif with Pillow, .mp4 with ffmpeg, or, without
-    ffmpeg, a .gif beside the .mp4 asked for. Returns (writer used, path written)."""
-    from matplotlib.animation import AbstractMovieWriter, FFMpegWriter, PillowWriter
+         dpi: int = FILM_DPI) -> tuple[str, Path]:  # fmt: skip
+    """Write a film of the run's frames: .gif (streamed, see write_gif), .mp4 with ffmpeg, or,
+    without ffmpeg, a .gif beside the .mp4 asked for. Returns (writer used, path written)."""
+    from matplotlib.animation import FFMpegWriter
 
     out = Path(out)
-    writer: AbstractMovieWriter
-    if out.suffix == ".gif":
-        writer, name = PillowWriter(fps=fps), "pillow"
-    elif out.suffix == ".mp4" and FFMpegWriter.isAvailable():
-        writer, name = FFMpegWriter(fps=fps), "ffmpeg"
-    elif out.suffix == ".mp4":  # no ffmpeg here (apt-get install ffmpeg): a GIF instead
-        out = out.with_suffix(".gif")
-        writer, name = PillowWriter(fps=fps), "pillow (no ffmpeg for .mp4)"
-    else:
+    if out.suffix not in (".gif", ".mp4"):
         raise ValueError(f"a film is written as .gif or .mp4, not {out.suffix or out.name!r}")
-    indices = list(range(0, len(frame_times(run_dir)), max(1, every)))
+    indices = list(range(0, frame_count(run_dir), max(1, every)))
     if not indices:
-        raise ValueError(f"{run_dir} has no snapshots (set run.snapshot_every)")
-    first, _ = draw(read_frame(run_dir, indices[0]), colour, window, forces=forces)
-    size = first.get_size_inches()
-    with writer.saving(first, str(out), dpi):
-        for k in indices:
-            fig, _ = draw(read_frame(run_dir, k), colour, window, size[0], forces)
-            fig.set_size_inches(size)
-            writer.fig = fig
+        raise ValueError(f"{Path(run_dir).name} has no committed snapshots yet")
+    figures = _film_figures(run_dir, indices, colour, window, forces)
+    if out.suffix == ".mp4" and FFMpegWriter.isAvailable():
+        first = next(figures)
+        writer = FFMpegWriter(fps=fps)
+        with writer.saving(first, str(out), dpi):
             writer.grab_frame()
+            for fig in figures:
+                writer.fig = fig
+                writer.grab_frame()
+        return "ffmpeg", out
+    name = "pillow" if out.suffix == ".gif" else "pillow (no ffmpeg for .mp4)"
+    out = out.with_suffix(".gif")  # no ffmpeg here (apt-get install ffmpeg): a GIF instead
+    write_gif(figures, out, fps, dpi)
     return name, out

@@ -15,6 +15,9 @@ import uvicorn
 from .settings import get_settings
 from .supervisor import WorkerPool
 
+#: how long a stopping server waits for the requests in flight [s]
+GRACEFUL_STOP_SECONDS = 3
+
 
 def configure(**overrides) -> None:
     """Put CLI options into the environment that Settings reads (workers inherit it)."""
@@ -61,6 +64,9 @@ class Service:
                 limit_concurrency=settings.max_connections,
                 timeout_keep_alive=math.ceil(settings.keep_alive_seconds),
                 h11_max_incomplete_event_size=64 * 1024,
+                # a stop waits this long for requests in flight (a picture being drawn),
+                # then ends them; the render processes are killed with the app
+                timeout_graceful_shutdown=GRACEFUL_STOP_SECONDS,
             )
         )
         self.thread: threading.Thread | None = None

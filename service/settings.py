@@ -73,7 +73,32 @@ class Settings(BaseSettings):
     keep_alive_seconds: float = Field(
         5.0, gt=0, description="idle keep-alive connections are closed after this time"
     )
+    render_workers: int = Field(1, ge=1, le=16, description="processes drawing pictures")
+    render_queue: int = Field(
+        8, ge=0, description="pictures waiting for a render process beyond which 503 is answered"
+    )
+    render_timeout_seconds: float = Field(300.0, gt=0, description="longest one render may take")
+    render_memory_bytes: int = Field(
+        2 * 2**30, ge=256 * 2**20, description="address space of a render process [bytes]"
+    )
+    max_picture_pixels: int = Field(
+        8_000_000, ge=10_000, description="largest picture drawn (width x height) [px]"
+    )
+    max_film_pixels: float = Field(
+        4e8, ge=1e5, description="largest film drawn (frames x width x height) [px]"
+    )
+    picture_cache_bytes: int = Field(
+        512 * 2**20, ge=2**20, description="rendered pictures kept, all runs together [bytes]"
+    )
     token: str | None = Field(None, description="bearer token required on mutating endpoints")
+    allowed_hosts: list[str] = Field(
+        ["localhost", "127.0.0.1", "::1"],
+        description="names the Host header may give (without port); '*' allows any. "
+        "In the environment a JSON list: SNOFLO_ALLOWED_HOSTS='[\"snoflo.example.org\"]'",
+    )
+    api_docs: bool = Field(
+        False, description="serve /docs and /redoc (their pages load scripts from a CDN)"
+    )
     executor: Literal["local", "dask"] = Field(
         "local", description="local worker processes, or a dask.distributed cluster"
     )

@@ -102,7 +102,10 @@ class WorkerPool:
         registry = Registry(self.data_dir)
         while not self._stop.wait(self.check_seconds):
             for k, proc in enumerate(self.procs):
-                if proc.poll() is not None and not self._stop.is_set():
+                # a worker that exits with 0 was told to stop (SIGTERM, as to the server's
+                # whole process group when the service is being stopped): only one that
+                # died is replaced
+                if proc.poll() not in (None, 0) and not self._stop.is_set():
                     log.warning(
                         "worker pid %d exited with %s; starting another", proc.pid, proc.returncode
                     )

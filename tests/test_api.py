@@ -29,7 +29,7 @@ def settings(tmp_path):
 @pytest.fixture
 def client(settings):
     app = create_app(settings)
-    with TestClient(app) as c:
+    with TestClient(app, base_url="http://localhost") as c:
         yield c
 
 
@@ -146,7 +146,7 @@ def test_bad_sweeps_are_422(client):
 
 def test_token_guards_mutating_endpoints(settings, tmp_path):
     app = create_app(settings.model_copy(update={"token": "s3cret"}))
-    with TestClient(app) as c:
+    with TestClient(app, base_url="http://localhost") as c:
         assert c.post("/runs", json=SHORT).status_code == 401
         assert (
             c.post("/runs", json=SHORT, headers={"Authorization": "Bearer nope"}).status_code == 401

@@ -27,7 +27,7 @@ def settings(tmp_path):
 
 @pytest.fixture
 def client(settings):
-    with TestClient(create_app(settings)) as c:
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
         yield c
 
 
@@ -66,7 +66,7 @@ def test_frames_and_films_are_served_and_cached(client, settings):
     assert b'<g id="free-disks">' in svg.content
     assert (cache / "frame-00004-height.svg").exists()  # latest = the fifth frame
     crop = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2")
-    assert crop.status_code == 200 and (cache / "frame-00000-speed-x0-2.png").exists()
+    assert crop.status_code == 200 and (cache / "frame-00000-speed-x0.0-2.0.png").exists()
     gif = client.get(f"/runs/{run_id}/film.gif?every=2&fps=4")
     assert gif.status_code == 200 and gif.headers["content-type"] == "image/gif"
     assert Image.open(io.BytesIO(gif.content)).n_frames == 3

@@ -143,7 +143,7 @@ def test_non_finite_numbers_and_odd_strings_never_give_5xx(label, data):
         )
     raw = json.dumps(body).replace("1e+300", "1e309").encode("utf-8", "surrogatepass")
     path = case.formatted_path
-    with TestClient(APP) as client:
+    with TestClient(APP, base_url="http://localhost") as client:
         response = client.post(path, content=raw, headers={"content-type": "application/json"})
     assert response.status_code < 500, (path, raw[:300], response.text[:500])
     text = response.content.decode("utf-8")  # valid UTF-8

@@ -135,7 +135,7 @@ def test_a_sweep_through_the_service_gives_a_mu_of_i_table(tmp_path):
     base["scene"].update(width=8, rows=12, cols=6)
     base["run"].update(duration=0.02, interval=0.005, warmup_intervals=1, wall_exclusion_d=2)
     settings = Settings(data_dir=tmp_path, max_disks=1000, heartbeat_seconds=0.05)
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), base_url="http://localhost") as client:
         body = {"base": base, "vary": {"drive.shear_speed_d_per_s": [1000, 5000]}}
         sweep = client.post("/sweeps", json=body).json()
         Worker(Registry(tmp_path), settings).run(burst=True)

@@ -1,4 +1,5 @@
-"""The FastAPI application: runs, sweeps, health; OpenAPI at /docs."""
+"""The FastAPI application: runs, sweeps, pictures, health; the OpenAPI schema at
+/openapi.json (and its pages at /docs with settings.api_docs)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from fastapi.responses import JSONResponse
 
 from snoflo.storage.rundir import package_version
 
+from ..picture_cache import PictureCache
+from ..render_pool import RenderPool
 from ..settings import Settings, get_settings
 from . import errors
 from .deps import current_settings
@@ -100,6 +103,35 @@ async def _read_body(receive, limit: int) -> tuple[bytes, bool]:
             return b"".join(parts), False
 
 
+class AllowedHosts:
+    """ASGI middleware: 400 for a request whose Host header names a host not in the
+    settings' allowed_hosts ("*" allows any), so that a page of another site cannot reach
+    this server through a DNS name rebound onto its address."""
+
+    def __init__(self, app, settings: Settings | None):
+        self.app = app
+        self.settings = settings
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] == "http":
+            allowed = (self.settings or get_settings()).allowed_hosts
+            host = host_name(dict(scope.get("headers") or []).get(b"host", b""))
+            if "*" not in allowed and host not in allowed:
+                shown = host.encode("ascii", "backslashreplace").decode()[:100]
+                detail = (f"Host {shown!r} is not one this server answers to "
+                          "(settings: allowed_hosts)")  # fmt: skip
+                return await _refuse(400, detail)(scope, receive, send)
+        return await self.app(scope, receive, send)
+
+
+def host_name(header: bytes) -> str:
+    """The host of a Host header, without its port, lower case ('[::1]:80' -> '::1')."""
+    text = header.decode("latin-1").strip().lower()
+    if text.startswith("["):
+        return text[1 : text.find("]")] if "]" in text else text
+    return text.rpartition(":")[0] if text.count(":") == 1 else text
+
+
 def _refuse(code: int, detail: str, close: bool = True) -> JSONResponse:
     return JSONResponse(
         {"detail": detail}, status_code=code, headers={"connection": "close"} if close else None
@@ -113,14 +145,21 @@ async def _lifespan(app: FastAPI):
     # otherwise make the slowest 1 % of status requests several times slower
     gc.collect()
     gc.freeze()
-    yield
-    gc.unfreeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+        app.state.renders.close()
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The app; with `settings`, these instead of the environment's (tests, embedding)."""
+    chosen = settings or get_settings()
     app = FastAPI(
         lifespan=_lifespan,
+        # the documentation pages load their scripts from a CDN: off unless asked for
+        docs_url="/docs" if chosen.api_docs else None,
+        redoc_url="/redoc" if chosen.api_docs else None,
         title="SNOFLO",
         version=package_version(),
         description="Submit 2-D granular shear-flow runs and sweeps, follow them, "
@@ -132,7 +171,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(plots.router)
     app.include_router(health.router)
     pages.install(app)
+    app.state.renders = RenderPool(
+        chosen.render_workers,
+        chosen.render_queue,
+        chosen.render_timeout_seconds,
+        chosen.render_memory_bytes,
+    )
+    app.state.pictures = PictureCache(chosen.data_dir / "runs", chosen.picture_cache_bytes)
     app.add_middleware(BodyLimit, settings=settings)
+    app.add_middleware(AllowedHosts, settings=settings)
     errors.install(app)
     if settings is not None:
         app.dependency_overrides[current_settings] = lambda: settings

@@ -1,35 +1,50 @@
 """/runs/{id}/frames and /runs/{id}/film.gif: pictures of a run's snapshots, rendered on
-demand and cached in the run directory's pictures/ folder."""
+demand in the render processes (service.render_pool) and kept in service.picture_cache.
+
+What a picture will cost is known before it is drawn: its pixels (a film's: frames x
+pixels) are checked against the settings' budgets, and a request beyond them is refused
+with the figure named. These handlers are coroutines: a request waiting for a render holds
+no thread, so /health and the JSON routes never wait behind pictures.
+"""
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 from typing import Literal
 
-from fastapi import APIRouter, HTTPException, Query, status
+from fastapi import APIRouter, HTTPException, Query, Request, status
 from fastapi import Path as PathParam
 from fastapi.responses import FileResponse
+from starlette.concurrency import run_in_threadpool
 
 from snoflo.storage.atomic import atomic_path
 from snoflo.storage.trajectory import TRAJECTORY_NAME
 
-from ..deps import RegistryDep, RunId
+from ...picture_cache import PictureCache
+from ...render import (
+    FILM_DPI,
+    PICTURE_DPI,
+    Snapshots,
+    SnapshotsBusy,
+    figure_inches,
+    figure_pixels,
+    frame_times,
+    snapshots,
+)
+from ...render_pool import Busy, RenderFailed, RenderPool
+from ..deps import RegistryDep, RunId, SettingsDep
 from ..schemas import FramePublic, FramesPublic
 
 router = APIRouter(prefix="/runs", tags=["pictures"])
 
-PICTURES = "pictures"
 #: the most frames one film may hold (a GIF of more is too large to serve)
 MAX_FILM_FRAMES = 500
 MEDIA = {"png": "image/png", "svg": "image/svg+xml", "gif": "image/gif"}
 Colour = Literal["speed", "height", "none"]
-_RENDERING = threading.Lock()  # one render at a time: each takes a core for up to seconds
 
 
-def _snapshots(registry, run_id: str) -> Path:
-    row = registry.get(run_id)
-    if row is None:
+def _run_dir(registry, run_id: str) -> Path:
+    if registry.get(run_id) is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"no run {run_id}")
     run_dir = registry.run_dir(run_id)
     if not (run_dir / TRAJECTORY_NAME).exists():
@@ -40,23 +55,72 @@ def _snapshots(registry, run_id: str) -> Path:
     return run_dir
 
 
-def _cached(path: Path, make) -> Path:
-    """`path`, rendered by make(tmp_path) first if it is not there yet."""
-    if not path.exists():
-        with _RENDERING:
-            if not path.exists():
-                path.parent.mkdir(exist_ok=True)
-                with atomic_path(path) as tmp:
-                    make(tmp)
-    return path
+def _busy(err: Exception, retry_after: int = 1) -> HTTPException:
+    return HTTPException(status.HTTP_503_SERVICE_UNAVAILABLE, str(err),
+                         headers={"Retry-After": str(retry_after)})  # fmt: skip
+
+
+async def _inspect(registry, run_id: str, index: int = 0) -> tuple[Path, Snapshots]:
+    """The run's directory and what its snapshot file holds (off the event loop)."""
+
+    def look() -> tuple[Path, Snapshots]:
+        run_dir = _run_dir(registry, run_id)
+        return run_dir, snapshots(run_dir, index)
+
+    try:
+        return await run_in_threadpool(look)
+    except SnapshotsBusy as err:
+        raise _busy(err) from None
+
+
+def _unprocessable(field: str, msg: str) -> HTTPException:
+    return HTTPException(422, [{"loc": ["query", field], "type": "value_error", "msg": msg}])
+
+
+def _state(request: Request) -> tuple[RenderPool, PictureCache]:
+    return request.app.state.renders, request.app.state.pictures
+
+
+async def _cached(request: Request, path: Path, task: str, replaces: str | None = None,
+                  **kwargs) -> None:  # fmt: skip
+    """Make sure `path` is in the cache: drawn by render `task` if it is not."""
+    renders, cache = _state(request)
+    if cache.hit(path):
+        return
+    try:
+        with atomic_path(path) as tmp:
+            # a film is written by its suffix: the partial file must end in .gif
+            out = tmp.with_name(tmp.name + ".gif") if task == "film" else tmp
+            await renders.render(str(path), task, out=str(out), **kwargs)
+            if out != tmp:
+                out.replace(tmp)
+    except Busy as err:
+        raise _busy(err, err.retry_after) from None
+    except RenderFailed as err:
+        if path.exists():  # the same picture, finished by a request that came first
+            return
+        raise HTTPException(status.HTTP_503_SERVICE_UNAVAILABLE, str(err)) from None
+    cache.added(path, replaces)
+
+
+def _over_budget(what: str, pixels: tuple[int, int] | None, count: int, limit: float) -> str | None:
+    """The reason a render of `count` pictures of `pixels` exceeds `limit` pixels, or None."""
+    if pixels is None:
+        return f"{what} would have no finite size: widen the crop"
+    total = count * pixels[0] * pixels[1]
+    if total <= limit:
+        return None
+    size = f"{pixels[0]} x {pixels[1]} px" + (f" x {count} frames" if count > 1 else "")
+    return f"{what} of {size} = {total:.3g} px exceeds the limit of {limit:.3g} px"
 
 
 @router.get("/{run_id}/frames", response_model=FramesPublic)
 def list_frames(run_id: RunId, registry: RegistryDep) -> FramesPublic:
     """The run's snapshots (index, time); while it runs the list grows."""
-    from ...render import frame_times
-
-    times = frame_times(_snapshots(registry, run_id))
+    try:
+        times = frame_times(_run_dir(registry, run_id))
+    except SnapshotsBusy as err:
+        raise _busy(err) from None
     frames = [FramePublic(index=k, time=t) for k, t in enumerate(times)]
     return FramesPublic(count=len(times), frames=frames)
 
@@ -66,9 +130,11 @@ def list_frames(run_id: RunId, registry: RegistryDep) -> FramesPublic:
     response_class=FileResponse,
     responses={200: {"content": {"image/png": {}, "image/svg+xml": {}}}},
 )
-def get_frame(
+async def get_frame(
+    request: Request,
     run_id: RunId,
     registry: RegistryDep,
+    settings: SettingsDep,
     name: str = PathParam(
         pattern=r"^(\d{1,9}|latest)\.(png|svg)$",
         description="K.png, K.svg, latest.png or latest.svg",
@@ -79,59 +145,59 @@ def get_frame(
     x1: float | None = Query(None, ge=-1e6, le=1e6, description="crop: right edge [d]"),
 ) -> FileResponse:
     """Snapshot K (or the newest) as a picture of the field, optionally cropped in x."""
-    from ...render import draw, frame_count, read_frame
-
     if (x0 is None) != (x1 is None) or (x0 is not None and x1 is not None and not x0 < x1):
-        raise HTTPException(422, [{"loc": ["query", "x0"], "type": "value_error",
-                                   "msg": "a crop needs both x0 < x1 [d]"}])  # fmt: skip
+        raise _unprocessable("x0", "a crop needs both x0 < x1 [d]")
     window = (x0, x1) if x0 is not None and x1 is not None else None
-    run_dir = _snapshots(registry, run_id)
     stem, fmt = name.split(".")
-    count = frame_count(run_dir)
-    k = count - 1 if stem == "latest" else int(stem)
-    if not 0 <= k < count:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"run {run_id} has {count} snapshots")
-    crop = f"-x{x0:g}-{x1:g}" if window else ""
-    path = run_dir / PICTURES / f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
-
-    def make(tmp: Path) -> None:  # only on a cache miss: the snapshot is read here
-        frame = read_frame(run_dir, k)
-        if forces and frame.contacts is None:
-            raise HTTPException(status.HTTP_409_CONFLICT,
-                                f"snapshot {k} was written without contact forces")  # fmt: skip
-        draw(frame, color, window, forces=forces)[0].savefig(tmp, format=fmt, dpi=110)
-
-    _cached(path, make)
+    run_dir, shots = await _inspect(registry, run_id, -1 if stem == "latest" else int(stem))
+    k = shots.count - 1 if stem == "latest" else int(stem)
+    if not 0 <= k < shots.count:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"run {run_id} has {shots.count} snapshots")
+    if forces and (shots.contacts_from is None or k < shots.contacts_from):
+        raise HTTPException(status.HTTP_409_CONFLICT,
+                            f"snapshot {k} was written without contact forces")  # fmt: skip
+    inches = figure_inches(shots.period, shots.y_top, shots.d, window)
+    refused = _over_budget("the picture", figure_pixels(inches, PICTURE_DPI), 1,
+                           settings.max_picture_pixels)  # fmt: skip
+    if refused:
+        raise _unprocessable("x1" if window else "name", refused)
+    crop = f"-x{x0!r}-{x1!r}" if window else ""  # exact: crops that differ never share a file
+    picture = f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
+    path = PictureCache.path(run_dir, picture)
+    await _cached(request, path, "frame", run_dir=str(run_dir), index=k, colour=color,
+                  fmt=fmt, window=window, forces=forces)  # fmt: skip
     return FileResponse(path, media_type=MEDIA[fmt])
 
 
 @router.get("/{run_id}/film.gif", response_class=FileResponse,
             responses={200: {"content": {"image/gif": {}}}})  # fmt: skip
-def get_film(
+async def get_film(
+    request: Request,
     run_id: RunId,
     registry: RegistryDep,
+    settings: SettingsDep,
     color: Colour = "speed",
     every: int = Query(1, ge=1, le=10**6, description="every K-th snapshot"),
     fps: int = Query(10, ge=1, le=50, description="frames per second"),
 ) -> FileResponse:
-    """A GIF of the snapshots taken so far."""
-    from ...render import film, frame_count
-
-    run_dir = _snapshots(registry, run_id)
-    count = frame_count(run_dir)
-    frames = -(-count // every)
+    """A GIF of the snapshots taken so far (of a running run: its newest film replaces the
+    one before)."""
+    run_dir, shots = await _inspect(registry, run_id)
+    if shots.count == 0:
+        raise HTTPException(status.HTTP_409_CONFLICT,
+                            f"run {run_id} has no committed snapshots yet")  # fmt: skip
+    frames = -(-shots.count // every)
     if frames > MAX_FILM_FRAMES:
-        raise HTTPException(
-            422,
-            [{"loc": ["query", "every"], "type": "value_error",
-              "msg": f"{count} snapshots give {frames} frames, more than {MAX_FILM_FRAMES}: "
-                     f"ask for every >= {-(-count // MAX_FILM_FRAMES)}"}],
-        )  # fmt: skip
-    path = run_dir / PICTURES / f"film-{count}-{color}-{every}-{fps}.gif"
-
-    def make(tmp: Path) -> None:
-        film(run_dir, tmp.with_suffix(".gif"), fps, every, color)  # written with Pillow
-        tmp.with_suffix(".gif").replace(tmp)
-
-    _cached(path, make)
+        raise _unprocessable("every", f"{shots.count} snapshots give {frames} frames, more "
+                             f"than {MAX_FILM_FRAMES}: ask for every >= "
+                             f"{-(-shots.count // MAX_FILM_FRAMES)}")  # fmt: skip
+    inches = figure_inches(shots.period, shots.y_top, shots.d)
+    refused = _over_budget("the film", figure_pixels(inches, FILM_DPI), frames,
+                           settings.max_film_pixels)  # fmt: skip
+    if refused:
+        raise _unprocessable("every", refused + ": ask for a larger every")
+    key = f"{color}-{every}-{fps}"
+    path = PictureCache.path(run_dir, f"film-{shots.count}-{key}.gif")
+    await _cached(request, path, "film", replaces=f"film-*-{key}.gif", run_dir=run_dir,
+                  fps=fps, every=every, colour=color)  # fmt: skip
     return FileResponse(path, media_type=MEDIA["gif"], filename=f"{run_id}.gif")

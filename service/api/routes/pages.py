@@ -6,7 +6,7 @@ from __future__ import annotations
 from importlib import resources
 
 from fastapi import APIRouter, FastAPI
-from fastapi.responses import HTMLResponse, JSONResponse
+from fastapi.responses import HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from snoflo.solver.config import RunConfig
@@ -20,6 +20,20 @@ CSP = (
 )
 
 
+#: sent with the page and with every static file
+HEADERS = {"content-security-policy": CSP, "x-content-type-options": "nosniff",
+           "cache-control": "no-cache"}  # fmt: skip
+
+
+class _StaticFiles(StaticFiles):
+    """The package's static files, with the page's headers."""
+
+    async def get_response(self, path: str, scope) -> Response:
+        response = await super().get_response(path, scope)
+        response.headers.update(HEADERS)
+        return response
+
+
 def _static():
     return resources.files("snoflo.service.web").joinpath("static")
 
@@ -28,14 +42,7 @@ def _static():
 def index() -> HTMLResponse:
     """The page: runs, sweeps and a submit form, all from the JSON API."""
     html = _static().joinpath("index.html").read_text(encoding="utf-8")
-    return HTMLResponse(
-        html,
-        headers={
-            "content-security-policy": CSP,
-            "x-content-type-options": "nosniff",
-            "cache-control": "no-cache",
-        },
-    )
+    return HTMLResponse(html, headers=HEADERS)
 
 
 @router.get("/config/schema", tags=["runs"])
@@ -48,4 +55,4 @@ def config_schema() -> JSONResponse:
 def install(app: FastAPI) -> None:
     """The page's routes and its static files on `app`."""
     app.include_router(router)
-    app.mount("/static", StaticFiles(packages=[("snoflo.service.web", "static")]), name="static")
+    app.mount("/static", _StaticFiles(packages=[("snoflo.service.web", "static")]), name="static")
