@@ -119,7 +119,7 @@ def figure_inches(period: float, y_top: float, d: float,
 def figure_pixels(inches: tuple[float, float], dpi: float) -> tuple[int, int] | None:
     """Pixel size of a figure of `inches` at `dpi`; None when it is not finite."""
     w, h = inches[0] * dpi, inches[1] * dpi
-    if not (math.isfinite(w) and math.isfinite(h)) or w > 1e12 or h > 1e12:
+    if not (math.isfinite(w) and math.isfinite(h)):
         return None
     return round(w), round(h)
 

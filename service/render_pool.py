@@ -16,7 +16,12 @@ import multiprocessing
 import os
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
+from pathlib import Path
 
+from snoflo.storage.atomic import atomic_path
+
+#: niceness of a render process (the worker processes run at 19)
+RENDER_NICE = 10
 #: the functions of snoflo.service.render a render process runs, by the name a request uses
 TASKS = {"frame": "write_frame", "film": "film"}
 
@@ -36,11 +41,14 @@ class RenderFailed(Exception):
 def _serve(conn: Connection, memory_bytes: int, parent: int) -> None:
     """A render process: runs (task, kwargs) from `conn` until the pipe closes."""
     import resource
+    import signal
 
     from .worker import die_with_parent
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the server's to handle
     die_with_parent(parent)
     resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+    os.nice(RENDER_NICE)  # the server's own requests first when the cores are busy
     from . import render
 
     while True:
@@ -104,9 +112,16 @@ class RenderPool:
     _inflight: dict[str, asyncio.Future] = field(default_factory=dict)
     _closed: bool = False
 
-    async def render(self, key: str, task: str, **kwargs) -> None:
-        """Run render `task` with `kwargs`; `key` names its output: a request for a key in
-        flight waits for that render instead of starting its own. Raises Busy, RenderFailed."""
+    def start(self) -> None:
+        """Take renders (again, after close)."""
+        self._closed = False
+        self._slots = None
+
+    async def render(self, out: Path, task: str, **kwargs) -> None:
+        """Write `out` by render `task` with `kwargs` (atomically: a partial file is never
+        seen under its name). A request for an `out` in flight waits for that render
+        instead of starting its own. Raises Busy, RenderFailed."""
+        key = str(out)
         if key in self._inflight:
             return await asyncio.shield(self._inflight[key])
         if self._closed:
@@ -121,7 +136,8 @@ class RenderPool:
         self._inflight[key] = done
         self._admitted += 1
         try:
-            await self._run(task, kwargs)
+            with atomic_path(out, suffix=Path(out).suffix) as tmp:  # a film's writer needs it
+                await self._run(task, {**kwargs, "out": str(tmp)})
             done.set_result(None)
         except asyncio.CancelledError:
             done.cancel()

@@ -175,7 +175,7 @@ class DriveConfig(Section):
 
 
 #: a fixed time step [s]
-_STEP = TypeAdapter(Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)])
+_STEP = TypeAdapter(Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, strict=True)])
 
 
 class NumericsConfig(Section):

@@ -23,11 +23,11 @@ def fsync_dir(path: Path) -> None:
 
 
 @contextmanager
-def atomic_path(final: Path):
-    """A temporary path beside `final` to write; on success it is fsynced, renamed onto
-    `final` and the directory fsynced; on any failure it is removed."""
+def atomic_path(final: Path, suffix: str = ""):
+    """A temporary path beside `final` (ending in `suffix`) to write; on success it is
+    fsynced, renamed onto `final` and the directory fsynced; on any failure it is removed."""
     final = Path(final)
-    tmp = final.with_name(f".{final.name}.{uuid.uuid4().hex}.partial")
+    tmp = final.with_name(f".{final.name}.{uuid.uuid4().hex}.partial{suffix}")
     try:
         yield tmp
         fsync_path(tmp)

@@ -114,3 +114,112 @@ def test_a_running_runs_latest_frame_is_there_while_it_runs(client, settings):
             assert cached[-1] == f"frame-{k:05d}-speed.png"
     finally:
         writer.close()
+
+
+def _trajectory(run_dir, frames):
+    """A trajectory of nine disks with `frames` snapshots, left open for writing (SWMR)."""
+    import numpy as np
+
+    from snoflo.storage.trajectory import TrajectoryWriter, wall_positions
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    writer = TrajectoryWriter(run_dir, 9, 4, "test")
+    d = 1e-3
+    pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1) * d] for k in range(9)])
+    walls = wall_positions(4, d, 4 * d, 0.0, 0.0, 4 * d)
+    none = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+    for k in range(frames):
+        writer.append(k, k * 1e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls),
+                      4 * d, 4 * d, 0.0, d, none)  # fmt: skip
+    return writer
+
+
+def test_pictures_of_a_file_being_created_are_503_with_retry_after(client, settings):
+    run_id = client.post("/runs", json=PICTURED).json()["id"]
+    run_dir = settings.data_dir / "runs" / run_id
+    run_dir.mkdir(parents=True)
+    with h5py.File(run_dir / "trajectory.h5", "w"):  # held as the writer holds it at creation
+        for path in ("frames", "frames/latest.png", "film.gif"):
+            r = client.get(f"/runs/{run_id}/{path}")
+            assert r.status_code == 503 and r.headers["retry-after"] == "1", (path, r.text)
+            assert "being" in r.json()["detail"]
+
+
+def test_a_film_of_no_committed_frames_is_409(client, settings):
+    run_id = client.post("/runs", json=PICTURED).json()["id"]
+    writer = _trajectory(settings.data_dir / "runs" / run_id, 0)
+    try:
+        r = client.get(f"/runs/{run_id}/film.gif")
+        assert r.status_code == 409 and "no committed snapshots" in r.json()["detail"]
+        assert client.get(f"/runs/{run_id}/frames/latest.png").status_code == 404
+    finally:
+        writer.close()
+
+
+def test_degenerate_crops_are_422_naming_the_size(client, settings):
+    run_id = client.post("/runs", json=PICTURED).json()["id"]
+    writer = _trajectory(settings.data_dir / "runs" / run_id, 1)
+    try:
+        for crop, words in (("x0=0&x1=1e-9", "exceeds the limit"),
+                            ("x0=1e-320&x1=2e-320", "no finite size")):  # fmt: skip
+            r = client.get(f"/runs/{run_id}/frames/0.png?{crop}")
+            assert r.status_code == 422, (crop, r.text)
+            detail = r.json()["detail"][0]
+            assert detail["loc"] == ["query", "x1"] and words in detail["msg"], detail
+    finally:
+        writer.close()
+
+
+def test_crops_differing_in_the_seventh_digit_are_two_pictures(client, settings):
+    run_id = client.post("/runs", json=PICTURED).json()["id"]
+    run_dir = settings.data_dir / "runs" / run_id
+    writer = _trajectory(run_dir, 1)
+    try:
+        a = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2.0000001")
+        b = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2.0000002")
+        assert a.status_code == b.status_code == 200
+        names = sorted(p.name for p in (run_dir / "pictures").iterdir())
+        assert names == ["frame-00000-speed-x0.0-2.0000001.png",
+                         "frame-00000-speed-x0.0-2.0000002.png"]  # fmt: skip
+    finally:
+        writer.close()
+
+
+def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path):
+    settings = Settings(data_dir=tmp_path, picture_cache_bytes=2**20)
+    with TestClient(create_app(settings), base_url="http://localhost") as client:
+        run_id = client.post("/runs", json=PICTURED).json()["id"]
+        pictures = tmp_path / "runs" / run_id / "pictures"
+        writer = _trajectory(tmp_path / "runs" / run_id, 3)
+        try:
+            first = client.get(f"/runs/{run_id}/film.gif")
+            assert first.status_code == 200
+            assert [p.name for p in pictures.glob("film-*")] == ["film-3-speed-1-10.gif"]
+            import numpy as np
+
+            from snoflo.storage.trajectory import wall_positions
+
+            d = 1e-3
+            pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1.5) * d] for k in range(9)])
+            walls = wall_positions(4, d, 4 * d, 0.0, 0.0, 4 * d)
+            none = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+            writer.append(3, 3e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls),
+                          4 * d, 4 * d, 0.0, d, none)  # fmt: skip
+            assert (
+                Image.open(io.BytesIO(client.get(f"/runs/{run_id}/film.gif").content)).n_frames == 4
+            )
+            # the film of three frames is replaced by the film of four, not kept beside it
+            assert [p.name for p in pictures.glob("film-*")] == ["film-4-speed-1-10.gif"]
+            sizes = []
+            for k in range(40):  # crops of their own, about 40 kB each
+                r = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1={2 + k / 10}")
+                assert r.status_code == 200
+                sizes.append(len(r.content))
+                total = sum(p.stat().st_size for p in pictures.iterdir())
+                assert total <= 2**20, (k, total)
+            assert sum(sizes) > 2**20  # more was drawn than is kept: the oldest went first
+            kept = {p.name for p in pictures.iterdir()}
+            assert "frame-00000-speed-x0.0-2.0.png" not in kept
+            assert "frame-00000-speed-x0.0-5.9.png" in kept
+        finally:
+            writer.close()

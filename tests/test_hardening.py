@@ -333,3 +333,67 @@ def test_a_stored_config_that_no_longer_validates_fails_its_run_not_the_worker(s
     done = registry.get(row["id"])
     assert done["status"] == "failed" and done["error"].startswith("invalid config: ")
     assert "drive.overburden" in done["error"] and "\n" not in done["error"]
+
+
+@pytest.mark.parametrize("value", ["true", "false", '"1e-7"'])
+def test_a_boolean_or_a_string_is_not_a_number(client, value):
+    r = post_raw(client, "/runs", f'{{"numerics": {{"dt": {value}}}}}')
+    assert r.status_code == 422, r.text
+    assert all(e["loc"][:3] == ["body", "numerics", "dt"] for e in r.json()["detail"]), r.text
+    for section, name in numeric_fields():  # and every other number of a config
+        r = post_raw(client, "/runs", f'{{"{section}": {{"{name}": {value}}}}}')
+        assert r.status_code == 422, (section, name, r.text)
+
+
+def test_a_sweep_value_of_another_type_is_refused_and_a_coerced_one_stays_a_number(
+    client, settings
+):
+    r = client.post("/sweeps", json={"base": SHORT, "vary": {"drive.overburden": ["1500"]}})
+    assert r.status_code == 422
+    msg = r.json()["detail"][0]["msg"]
+    assert "drive.overburden: Input should be a valid number" in msg and "\n" not in msg, msg
+    r = client.post("/sweeps", json={"base": SHORT, "vary": {"drive.overburden": [1500]}})
+    assert r.status_code == 201, r.text
+    Worker(Registry(settings.data_dir), settings).run(burst=True)
+    rows = client.get(f"/sweeps/{r.json()['id']}/table").json()["rows"]
+    assert rows[0]["drive.overburden"] == 1500.0 and isinstance(rows[0]["drive.overburden"], float)
+
+
+def test_422_messages_are_one_line_without_links(client):
+    rid = client.post("/runs", json=SHORT).json()["id"]
+    client.post(f"/runs/{rid}/cancel")
+    answers = [
+        client.post(f"/runs/{rid}/resume", json={"duration": 0.0123}),
+        client.post("/sweeps", json={"base": SHORT, "vary": {"run.interval": [0.003]}}),
+        client.post("/sweeps", json={"base": SHORT, "vary": {"drive.overburden": [-1]}}),
+    ]
+    for r in answers:
+        assert r.status_code == 422, r.text
+        for err in r.json()["detail"]:
+            assert "\n" not in err["msg"] and "pydantic.dev" not in err["msg"], err["msg"]
+
+
+def test_static_files_carry_the_pages_headers_and_docs_are_off(client, settings):
+    for path in ("/", "/static/index.html", "/static/app.js"):
+        r = client.get(path)
+        assert r.status_code == 200, path
+        assert r.headers["content-security-policy"].startswith("default-src 'self'"), path
+        assert r.headers["x-content-type-options"] == "nosniff", path
+        assert r.headers["cache-control"] == "no-cache", path
+    for path in ("/docs", "/redoc"):
+        assert client.get(path).status_code == 404
+    assert client.get("/openapi.json").json()["info"]["title"] == "SNOFLO"
+    on = settings.model_copy(update={"api_docs": True})
+    with TestClient(create_app(on), base_url="http://localhost") as docs:
+        assert docs.get("/docs").status_code == 200
+
+
+def test_a_host_not_allowed_is_400(settings):
+    with TestClient(create_app(settings), base_url="http://rebound.example") as c:
+        r = c.get("/health")
+        assert r.status_code == 400 and "rebound.example" in r.json()["detail"]
+    named = settings.model_copy(update={"allowed_hosts": ["snoflo.example.org"]})
+    with TestClient(create_app(named), base_url="http://snoflo.example.org:8000") as c:
+        assert c.get("/health").status_code == 200
+    with TestClient(create_app(named), base_url="http://localhost") as c:
+        assert c.get("/health").status_code == 400

@@ -280,6 +280,24 @@ def test_a_run_directory_of_0_1_extends_bit_for_bit(name, tmp_path):
     )
 
 
+def test_a_checkpoint_is_as_large_at_the_fortieth_interval_as_at_the_first(tmp_path, monkeypatch):
+    """The completed intervals are the results file's rows, not copied into every checkpoint
+    (which made the run's total checkpoint cost quadratic in its intervals)."""
+    sizes = []
+    real = ckpt_module.CheckpointWriter.write
+
+    def measured(self, *args, **kw):
+        path = real(self, *args, **kw)
+        sizes.append(path.stat().st_size)
+        return path
+
+    monkeypatch.setattr(ckpt_module.CheckpointWriter, "write", measured)
+    run_to_directory(config(duration=0.04, interval=0.001, checkpoint_every=0.001,
+                            snapshot_every=None), tmp_path / "run")  # fmt: skip
+    assert len(sizes) == 40
+    assert max(sizes) - min(sizes) < 100, sizes  # the meta's digits; a row is about 1 kB
+
+
 def test_a_directory_of_checkpoint_format_2_extends_bit_for_bit(tmp_path):
     """Format 2 copied every completed interval into each checkpoint; its runs go on."""
     old, ref = tmp_path / "old", tmp_path / "ref"

@@ -145,6 +145,7 @@ async def _lifespan(app: FastAPI):
     # otherwise make the slowest 1 % of status requests several times slower
     gc.collect()
     gc.freeze()
+    app.state.renders.start()
     try:
         yield
     finally:

@@ -17,7 +17,6 @@ from fastapi import Path as PathParam
 from fastapi.responses import FileResponse
 from starlette.concurrency import run_in_threadpool
 
-from snoflo.storage.atomic import atomic_path
 from snoflo.storage.trajectory import TRAJECTORY_NAME
 
 from ...picture_cache import PictureCache
@@ -88,17 +87,10 @@ async def _cached(request: Request, path: Path, task: str, replaces: str | None 
     if cache.hit(path):
         return
     try:
-        with atomic_path(path) as tmp:
-            # a film is written by its suffix: the partial file must end in .gif
-            out = tmp.with_name(tmp.name + ".gif") if task == "film" else tmp
-            await renders.render(str(path), task, out=str(out), **kwargs)
-            if out != tmp:
-                out.replace(tmp)
+        await renders.render(path, task, **kwargs)
     except Busy as err:
         raise _busy(err, err.retry_after) from None
     except RenderFailed as err:
-        if path.exists():  # the same picture, finished by a request that came first
-            return
         raise HTTPException(status.HTTP_503_SERVICE_UNAVAILABLE, str(err)) from None
     cache.added(path, replaces)
 
