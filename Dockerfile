@@ -1,4 +1,6 @@
 # SNOFLO job service: `snoflo serve` on 0.0.0.0:8000 with its data directory on a volume.
+# It answers Host names localhost, 127.0.0.1 and ::1 (a published port); reached by another
+# name, give it: docker run -e SNOFLO_ALLOWED_HOSTS=snoflo.example.org ...
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \

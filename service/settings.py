@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import os
 from functools import lru_cache
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 
 class Settings(BaseSettings):
@@ -91,10 +92,10 @@ class Settings(BaseSettings):
         512 * 2**20, ge=2**20, description="rendered pictures kept, all runs together [bytes]"
     )
     token: str | None = Field(None, description="bearer token required on mutating endpoints")
-    allowed_hosts: list[str] = Field(
+    allowed_hosts: Annotated[list[str], NoDecode] = Field(
         ["localhost", "127.0.0.1", "::1"],
-        description="names the Host header may give (without port); '*' allows any. "
-        "In the environment a JSON list: SNOFLO_ALLOWED_HOSTS='[\"snoflo.example.org\"]'",
+        description="names the Host header may give (without port); '*' allows any. In the "
+        "environment comma-separated or a JSON list: SNOFLO_ALLOWED_HOSTS=snoflo.example.org",
     )
     api_docs: bool = Field(
         False, description="serve /docs and /redoc (their pages load scripts from a CDN)"
@@ -103,6 +104,17 @@ class Settings(BaseSettings):
         "local", description="local worker processes, or a dask.distributed cluster"
     )
     scheduler: str | None = Field(None, description="Dask scheduler address, tcp://HOST:PORT")
+
+    @field_validator("allowed_hosts", mode="before")
+    @classmethod
+    def _host_list(cls, value: Any) -> Any:
+        """A JSON list, or names separated by commas, as the environment gives them."""
+        if isinstance(value, str):
+            text = value.strip()
+            if text.startswith("["):
+                return json.loads(text)
+            return [name.strip() for name in text.split(",") if name.strip()]
+        return value
 
 
 @lru_cache

@@ -30,7 +30,10 @@ for _integrator in ("verlet", "snoflo1988"):
     assert RunConfig.model_validate(_auto).auto_step is not None
 
 _DATA = tempfile.mkdtemp(prefix="snoflo-fuzz-")
-APP = create_app(Settings(data_dir=_DATA, max_queued=100_000))
+# schemathesis calls the app as host "testserver"
+APP = create_app(
+    Settings(data_dir=_DATA, max_queued=100_000, allowed_hosts=["testserver", "localhost"])
+)
 SCHEMA = schemathesis.openapi.from_asgi("/openapi.json", APP)
 OPERATIONS = {op.label: op for op in (r.ok() for r in SCHEMA.get_all_operations())}
 JSON_BODIES = ("POST /runs", "POST /sweeps", "POST /runs/{run_id}/resume")

@@ -392,6 +392,9 @@ def test_a_host_not_allowed_is_400(settings):
     with TestClient(create_app(settings), base_url="http://rebound.example") as c:
         r = c.get("/health")
         assert r.status_code == 400 and "rebound.example" in r.json()["detail"]
+    # as the environment gives them: comma-separated, or a JSON list
+    assert Settings(allowed_hosts="a.org, b.org").allowed_hosts == ["a.org", "b.org"]
+    assert Settings(allowed_hosts='["a.org"]').allowed_hosts == ["a.org"]
     named = settings.model_copy(update={"allowed_hosts": ["snoflo.example.org"]})
     with TestClient(create_app(named), base_url="http://snoflo.example.org:8000") as c:
         assert c.get("/health").status_code == 200
