@@ -23,7 +23,7 @@ def test_too_large_step_is_reported_with_its_ratio():
     failure = failure_of(config)
     assert failure.cause == "overlap"
     assert f"dt/t_c = {config.dt_over_tc:.3g} is too large" in str(failure)
-    assert "exceeds 0.10 d" in str(failure)
+    assert "exceeds the limit of 0.1 d" in str(failure)
 
 
 def test_step_beyond_the_stability_limit_is_rejected_up_front():
