@@ -20,6 +20,8 @@ class JobStatus(enum.StrEnum):
 
 #: statuses from which POST /runs/{id}/resume may start a run again
 RESUMABLE = {JobStatus.failed, JobStatus.cancelled, JobStatus.completed}
+#: statuses from which POST /runs/{id}/cancel stops a run
+CANCELLABLE = {JobStatus.queued, JobStatus.running}
 #: statuses in which a run no longer changes by itself
 FINAL = {JobStatus.completed, JobStatus.failed, JobStatus.cancelled}
 

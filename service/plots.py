@@ -13,46 +13,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-#: axis labels of the measurements and profiles, with units
-LABELS = {
-    "stress_ratio": "S/N",
-    "multi_stress_ratio": "M/N",
-    "shear_fraction": "M/S",
-    "contact_time_fraction": "contact time fraction",
-    "multi_contact_time_fraction": "multi-contact time fraction",
-    "multi_overlap_time_fraction": "multi-contact fraction, overlaps counted",
-    "flow_depth_d": "flow depth [d]",
-    "energy_input": "energy input [J]",
-    "energy_dissipated": "energy dissipated [J]",
-    "kinetic_energy_change": "kinetic energy change [J]",
-    "elastic_energy_change": "elastic energy change [J]",
-    "energy_residual": "energy residual",
-    "max_overlap_d": "largest overlap [d]",
-    "steps": "steps",
-    "jumps": "free-flight jumps",
-    "solid_fraction": "solid fraction",
-    "mean_vx": "mean vx [m/s]",
-    "granular_temperature": "granular temperature [m²/s²]",
-    "inertial_number": "inertial number I",
-    "friction_coefficient": "μ = -σxy/σyy",
-    "coordination_number": "coordination number",
-    "sliding_fraction": "sliding contacts",
-    "shear_rate": "shear rate [1/s]",
-    "pressure": "pressure σyy [N/m]",
-    "sigma_xx": "σxx [N/m]",
-    "sigma_yy": "σyy [N/m]",
-    "sigma_xy": "σxy [N/m]",
-    "spin": "mean spin [rad/s]",
-}
-#: what the run page plots against time, in this order
-RUN_PLOTS = (
-    "stress_ratio",
-    "shear_fraction",
-    "contact_time_fraction",
-    "multi_contact_time_fraction",
-    "flow_depth_d",
-    "energy_residual",
-)
+from snoflo.solver.outputs import axis_label
+
 OURS, THESIS, SPREAD = "#1f5fa8", "#7a7a7a", "#c9d9ee"
 
 
@@ -135,7 +97,7 @@ def interval_plot(summary: dict, quantity: str) -> bytes:
     else:
         _empty(ax, "no completed interval yet")
     ax.set_xlabel("end of interval [s]")
-    ax.set_ylabel(LABELS.get(quantity, quantity))
+    ax.set_ylabel(axis_label(quantity))
     return _svg(fig)
 
 
@@ -157,7 +119,7 @@ def profile_plot(results: dict, name: str) -> bytes:
         ax.legend(fontsize=7, loc="best")
     else:
         _empty(ax, "no completed interval yet")
-    ax.set_xlabel(LABELS.get(name, name))
+    ax.set_xlabel(axis_label(name, "profile"))
     ax.set_ylabel("height above the floor [d]")
     return _svg(fig)
 
@@ -207,5 +169,5 @@ def sweep_plot(
     if series:
         ax.legend(fontsize=7, loc="best")
     ax.set_xlabel(field_label(field))
-    ax.set_ylabel(LABELS.get(quantity, quantity))
+    ax.set_ylabel(axis_label(quantity))
     return _svg(fig)

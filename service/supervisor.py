@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from .registry import Registry
+from .worker import PARENT_ENV
 
 log = logging.getLogger("snoflo.supervisor")
 
@@ -26,7 +27,7 @@ def worker_env(n_workers: int) -> dict:
     supervisor's pid, which the worker must not outlive."""
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // max(1, n_workers)))
-    env["SNOFLO_SUPERVISOR_PID"] = str(os.getpid())
+    env[PARENT_ENV] = str(os.getpid())
     return env
 
 

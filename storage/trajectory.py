@@ -77,12 +77,18 @@ def walls_of_layout_1(n_wall: int, d: float, period: float, y_top: float) -> np.
     return walls
 
 
+def chunk_frames(shape: tuple) -> int:
+    """Frames per chunk of an element whose value per frame has `shape` (float64): at most
+    256, at most 1 MiB a chunk. Chunks are allocated whole."""
+    return max(1, min(256, 2**20 // max(1, int(np.prod(shape)) * 8)))
+
+
 def _element(f, path, shape, unit):
     g = f.create_group(path)
     g.create_dataset("step", shape=(0,), maxshape=(None,), dtype=np.int64, chunks=(256,))
     time = g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64, chunks=(256,))
     time.attrs["unit"] = TIME_UNIT
-    rows = max(1, min(256, 2**20 // max(1, int(np.prod(shape)) * 8)))
+    rows = chunk_frames(shape)
     value = g.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape),
                              dtype=np.float64, chunks=(rows, *shape))  # fmt: skip
     value.attrs["unit"] = unit

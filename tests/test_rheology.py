@@ -5,6 +5,7 @@ nothing of the run."""
 import math
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
@@ -155,3 +156,14 @@ def test_a_sweep_through_the_service_gives_a_mu_of_i_table(tmp_path):
         )
         plot = client.get(f"/sweeps/{sweep['id']}/plots/friction_coefficient.svg")
         assert plot.status_code == 200 and plot.headers["content-type"] == "image/svg+xml"
+        # every quantity a rheology run's summary reports is described, with label and unit
+        known = {(q["kind"], q["name"]): q for q in client.get("/quantities").json()["quantities"]}
+        run_id = sweep["runs"][0]
+        summary = client.get(f"/runs/{run_id}/summary").json()
+        reported = {("interval", name) for name in summary["intervals"][0]} - {
+            ("interval", "t_start"), ("interval", "t_end")}  # fmt: skip
+        with h5py.File(tmp_path / "runs" / run_id / "results.h5") as f:
+            reported |= {("profile", name) for name in f["profiles"] if name != "y_d"}
+        assert len(reported) > 30 and reported <= set(known), reported - set(known)
+        for key in reported:
+            assert known[key]["label"] and "unit" in known[key] and known[key]["description"]

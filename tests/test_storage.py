@@ -404,3 +404,26 @@ def test_h5md_snapshots_open_in_mdanalysis(reference):
         np.testing.assert_allclose(ts.dimensions[:3], edges[k], rtol=1e-6)
     assert np.all(pos[:, :, 2] == 0) and edges[0][0] == pytest.approx(4e6)  # 4 mm in nm
     np.testing.assert_allclose(pos[-1][:, :2], final_state(reference).pos * 1e9, rtol=1e-15)
+
+
+@pytest.mark.parametrize("scene", [{}, {"width": 20, "rows": 10, "cols": 20}], ids=["9", "200"])
+def test_the_output_estimate_is_near_the_files_a_run_writes(tmp_path, scene):
+    """The admission check's bytes by file (service.api.convert) against a run's files: a
+    hundred intervals and snapshots, the two checkpoints kept."""
+    from snoflo.service.api.convert import CHECKPOINTS_KEPT, FILE_OVERHEAD_BYTES, output_bytes
+
+    cfg = thesis(scene=scene, drive={"overburden": 15000},
+                 run={**RUN, "duration": 0.01, "interval": 1e-4, "checkpoint_every": 1e-3,
+                      "snapshot_every": 1e-4})  # fmt: skip
+    run_to_directory(cfg, tmp_path / "run")
+    written = {
+        "results": (tmp_path / "run" / "results.h5").stat().st_size,
+        "checkpoints": sum(p.stat().st_size for _, p in checkpoint_paths(tmp_path / "run")),
+        "snapshots": (tmp_path / "run" / "trajectory.h5").stat().st_size,
+    }
+    files = {"results": 1, "checkpoints": CHECKPOINTS_KEPT, "snapshots": 1}
+    for name, size in written.items():
+        # an upper bound (it caps what a submission may write), off by at most half the
+        # size and the fixed overhead it counts per HDF5 file
+        est = output_bytes(cfg)[name]
+        assert size <= est <= 1.5 * size + files[name] * FILE_OVERHEAD_BYTES, (name, est, size)

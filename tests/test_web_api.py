@@ -233,3 +233,31 @@ def test_a_rheology_runs_plots_and_the_names_it_shares(client, settings):
     bad = client.get(f"/runs/{smooth_id}/plots/friction_coefficient.svg")
     assert bad.status_code == 422 and "friction_coefficient" in bad.json()["detail"][0]["msg"]
     assert client.get(f"/runs/{smooth_id}/plots/sigma_xy.svg").status_code == 422
+
+
+def test_the_statuses_the_page_is_given_are_what_the_routes_do(client, settings):
+    said = client.get("/statuses").json()
+    assert said["statuses"] == ["queued", "running", "completed", "failed", "cancelled"]
+    run_id = client.post("/runs", json=SHORT).json()["id"]
+    assert "queued" in said["cancellable"]
+    assert client.post(f"/runs/{run_id}/cancel").json()["status"] == "cancelled"
+    assert "cancelled" in said["resumable"] and "cancelled" not in said["cancellable"]
+    # a cancel of a run that is not cancellable leaves it as it is
+    assert client.post(f"/runs/{run_id}/cancel").json()["status"] == "cancelled"
+    assert client.post(f"/runs/{run_id}/resume").json()["status"] == "queued"
+    drain(settings)
+    assert "completed" in said["resumable"] and "completed" not in said["cancellable"]
+    assert client.post(f"/runs/{run_id}/cancel").json()["status"] == "completed"
+
+
+def test_every_quantity_has_a_label_and_the_plots_use_it(client, settings):
+    quantities = client.get("/quantities").json()["quantities"]
+    names = [q["name"] for q in quantities if q["kind"] == "interval"]
+    assert names[: len(MEASUREMENTS)] == list(MEASUREMENTS)
+    assert [q["name"] for q in quantities if q["kind"] == "profile"][:3] == list(PROFILES)
+    run_id = client.post("/runs", json=SHORT).json()["id"]
+    drain(settings)
+    depth = next(q for q in quantities if q["name"] == "flow_depth_d")
+    assert depth["axis_label"] == "flow depth [d]"
+    svg = client.get(f"/runs/{run_id}/plots/flow_depth_d.svg").text
+    assert "flow depth [d]" in svg

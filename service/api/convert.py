@@ -8,6 +8,9 @@ import numpy as np
 from fastapi import HTTPException, status
 
 from snoflo.solver.config import RunConfig
+from snoflo.solver.outputs import RHEOLOGY_MEASUREMENTS, profile_names
+from snoflo.storage.results import INTERVAL_COLUMNS
+from snoflo.storage.trajectory import chunk_frames
 
 from ..registry import QueueFull
 from ..settings import Settings
@@ -19,14 +22,18 @@ from .schemas import Estimate, RunPublic
 STEP_FIXED_S = 55e-9
 PARTICLE_STEP_NS = ((1e3, 16.4), (1e4, 20.7), (1e5, 33.0))
 #: output sizes (docs/storage.md): one snapshot frame per disk (position and velocity, 3-D
-#: float64), per checkpointed disk (bench/results/checkpoints.json), one results row beside
-#: its profiles, one HDF5 file's fixed overhead [bytes]
+#: float64), per checkpointed disk (bench/results/checkpoints.json), one HDF5 file's fixed
+#: overhead [bytes]; a results row is 8 bytes a column and a profile 8 bytes a bin
 SNAPSHOT_BYTES_PER_DISK = 48
-CHECKPOINT_BYTES_PER_DISK = 355
-RESULTS_BYTES_PER_ROW = 8 * 24
-RECORD_JSON_BYTES_PER_ROW = 700
+#: a snapshot's contacts, per free disk: pairs in contact (at most about two per disk in a
+#: dense 2-D packing), 16 bytes each
+CONTACT_BYTES_PER_DISK = 2 * 16
+#: a snapshot's wall rows (position and velocity of 2 W disks) per wall disk per row, and
+#: its fixed part: the box, the block's height and shift, the step and time of 7 elements
+SNAPSHOT_BYTES_PER_WALL = 96
+SNAPSHOT_FIXED_BYTES = 24 + 16 + 7 * 16
+CHECKPOINT_BYTES_PER_DISK = 260
 FILE_OVERHEAD_BYTES = 64 * 1024
-PROFILE_NAMES = 3
 #: sums per profile bin of the open interval, in a checkpoint's state
 PROFILE_SUMS_PER_BIN = 5
 CHECKPOINTS_KEPT = 2
@@ -63,18 +70,20 @@ def seconds_per_step(n_free: int) -> float:
 def output_bytes(config: RunConfig) -> dict[str, float]:
     """Bytes the run leaves in its directory, by file."""
     n, bins, disks = config.n_intervals, config.profile_bins, config.n_free
-    profile_row = PROFILE_NAMES * 8 * bins
-    results = FILE_OVERHEAD_BYTES + n * (RESULTS_BYTES_PER_ROW + profile_row)
+    columns = len(INTERVAL_COLUMNS) + (len(RHEOLOGY_MEASUREMENTS) if config.rheology else 0)
+    row = 8 * columns + 8 * bins * len(profile_names(config.rheology))
+    results = FILE_OVERHEAD_BYTES + n * row
+    # the completed intervals are the results file's rows: a checkpoint holds the state only
     checkpoint = (
-        FILE_OVERHEAD_BYTES
-        + CHECKPOINT_BYTES_PER_DISK * disks
-        + 8 * PROFILE_SUMS_PER_BIN * bins
-        + n * (RECORD_JSON_BYTES_PER_ROW + profile_row)
+        FILE_OVERHEAD_BYTES + CHECKPOINT_BYTES_PER_DISK * disks + 8 * PROFILE_SUMS_PER_BIN * bins
     )
     snapshots = 0.0
     if config.snapshots:
-        frames = config.snapshot_count
-        snapshots = FILE_OVERHEAD_BYTES + frames * (SNAPSHOT_BYTES_PER_DISK * disks + 64)
+        rows = chunk_frames((disks, 3))
+        stored = -(-config.snapshot_count // rows) * rows  # chunks are allocated whole
+        frame = ((SNAPSHOT_BYTES_PER_DISK + CONTACT_BYTES_PER_DISK) * disks
+                 + SNAPSHOT_BYTES_PER_WALL * config.scene.width + SNAPSHOT_FIXED_BYTES)  # fmt: skip
+        snapshots = FILE_OVERHEAD_BYTES + stored * frame
     return {
         "results": float(results),
         "checkpoints": float(CHECKPOINTS_KEPT * checkpoint),

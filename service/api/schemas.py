@@ -115,3 +115,23 @@ class FramePublic(BaseModel):
 class FramesPublic(BaseModel):
     count: int = Field(description="committed snapshots (grows while the run runs)")
     frames: list[FramePublic]
+
+
+class QuantityPublic(BaseModel):
+    name: str = Field(description="its name in interval rows, results.h5 and summaries")
+    label: str
+    unit: str = Field(description="empty for a pure number")
+    axis_label: str = Field(description="the label with its unit, as plots show it")
+    kind: str = Field(description="'interval': one value per interval; 'profile': one per bin")
+    group: str = Field(description="table, run, energy, count or rheology (run.rheology only)")
+    description: str
+
+
+class QuantitiesPublic(BaseModel):
+    quantities: list[QuantityPublic]
+
+
+class StatusesPublic(BaseModel):
+    statuses: list[str] = Field(description="a run's statuses, in the order of its life")
+    resumable: list[str] = Field(description="statuses from which a run can be resumed")
+    cancellable: list[str] = Field(description="statuses in which a run can be cancelled")

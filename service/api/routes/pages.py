@@ -1,5 +1,6 @@
 """The web page at / and its static files at /static (no CDN: everything is in the package),
-and the config's JSON Schema the page builds its form from."""
+and what the page builds itself from: the config's JSON Schema, the quantities a run
+reports (labels, units) and the statuses of a run."""
 
 from __future__ import annotations
 
@@ -10,6 +11,10 @@ from fastapi.responses import HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from snoflo.solver.config import RunConfig
+from snoflo.solver.outputs import QUANTITIES
+
+from ...jobs import CANCELLABLE, RESUMABLE, JobStatus
+from ..schemas import QuantitiesPublic, QuantityPublic, StatusesPublic
 
 router = APIRouter()
 
@@ -50,6 +55,26 @@ def config_schema() -> JSONResponse:
     """The JSON Schema of a run config: sections, fields, bounds, defaults, units in the
     descriptions (the page's submit form is generated from it)."""
     return JSONResponse(RunConfig.model_json_schema())
+
+
+@router.get("/quantities", response_model=QuantitiesPublic, tags=["runs"])
+def quantities() -> QuantitiesPublic:
+    """Every quantity a run reports (interval rows, profiles, summaries): name, label, unit,
+    kind and meaning, in output order."""
+    return QuantitiesPublic(
+        quantities=[QuantityPublic(**q._asdict(), axis_label=q.axis_label) for q in QUANTITIES]
+    )
+
+
+@router.get("/statuses", response_model=StatusesPublic, tags=["runs"])
+def statuses() -> StatusesPublic:
+    """A run's statuses, and those from which it can be resumed or cancelled."""
+    ordered = [s.value for s in JobStatus]
+    return StatusesPublic(
+        statuses=ordered,
+        resumable=[s for s in ordered if s in RESUMABLE],
+        cancellable=[s for s in ordered if s in CANCELLABLE],
+    )
 
 
 def install(app: FastAPI) -> None:

@@ -6,28 +6,11 @@
 
 const POLL_MS = 1000;
 const TOKEN_KEY = "snoflo-token";
-const STATUSES = ["queued", "running", "completed", "failed", "cancelled"];
-const RESUMABLE = ["failed", "cancelled", "completed"];
-const CANCELLABLE = ["queued", "running"];
-const LABELS = {
-  stress_ratio: "S/N", multi_stress_ratio: "M/N", shear_fraction: "M/S",
-  contact_time_fraction: "contact fraction", multi_contact_time_fraction: "multi-contact fraction",
-  multi_overlap_time_fraction: "multi-contact, overlaps", flow_depth_d: "flow depth [d]",
-  energy_input: "energy in [J]", energy_dissipated: "dissipated [J]",
-  kinetic_energy_change: "ΔKE [J]", elastic_energy_change: "ΔE elastic [J]",
-  energy_residual: "energy residual", max_overlap_d: "max overlap [d]", steps: "steps", jumps: "jumps",
-  solid_fraction: "solid fraction", mean_vx: "mean vx [m/s]",
-  granular_temperature: "granular temperature [m²/s²]",
-  inertial_number: "inertial number I", friction_coefficient: "μ = −σxy/σyy",
-  coordination_number: "coordination number", sliding_fraction: "sliding contacts",
-  shear_rate: "shear rate [1/s]", pressure: "pressure σyy [N/m]", sigma_xx: "σxx [N/m]",
-  sigma_yy: "σyy [N/m]", sigma_xy: "σxy [N/m]", spin: "mean spin [rad/s]",
-};
-const TABLE_COLUMNS = ["stress_ratio", "multi_stress_ratio", "shear_fraction", "contact_time_fraction",
-  "multi_contact_time_fraction", "multi_overlap_time_fraction", "flow_depth_d"];
+// what the service says of itself (GET /statuses, GET /quantities), loaded before any view
+let STATUSES = [], RESUMABLE = [], CANCELLABLE = [], TABLE_COLUMNS = [], PROFILES = [];
+const LABELS = {};
 const RUN_PLOTS = ["stress_ratio", "shear_fraction", "contact_time_fraction",
   "multi_contact_time_fraction", "flow_depth_d", "energy_residual"];
-const PROFILES = ["solid_fraction", "mean_vx", "granular_temperature"];
 const RHEOLOGY_PLOTS = ["inertial_number", "friction_coefficient", "coordination_number", "sliding_fraction"];
 const RHEOLOGY_PROFILES = ["sigma_yy", "sigma_xy", "spin"];
 // the thesis's table-1 scene with its own program's contact law and integrator (K1/K2 = 0.45)
@@ -662,5 +645,23 @@ function submitView(main) {
   return null;
 }
 
-window.addEventListener("hashchange", route);
-window.addEventListener("DOMContentLoaded", route);
+async function loadVocabulary() {
+  const [{ body: said }, { body: known }] = await Promise.all([api("/statuses"), api("/quantities")]);
+  ({ statuses: STATUSES, resumable: RESUMABLE, cancellable: CANCELLABLE } = said);
+  for (const q of known.quantities) LABELS[q.name] = q.axis_label;
+  const of = (kind, group) => known.quantities.filter((q) => q.kind === kind && q.group === group).map((q) => q.name);
+  TABLE_COLUMNS = of("interval", "table");
+  PROFILES = of("profile", "run");
+}
+
+let vocabulary = null;
+function start() {
+  vocabulary = vocabulary || loadVocabulary();
+  vocabulary.then(route, (err) => {
+    vocabulary = null;  // asked again on the next navigation
+    document.getElementById("main").replaceChildren(errorBox(`The service did not answer: ${detailText(err.detail)}`));
+  });
+}
+
+window.addEventListener("hashchange", start);
+window.addEventListener("DOMContentLoaded", start);
