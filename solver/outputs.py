@@ -65,7 +65,8 @@ QUANTITIES = (
     _q("max_overlap_d", "largest overlap", "d", "interval", "count",
        "the largest overlap of the interval"),
     _q("steps", "steps", "", "interval", "count", "time steps taken"),
-    _q("jumps", "free-flight jumps", "", "interval", "count", "exact jumps over contact-free stretches"),
+    _q("jumps", "free-flight jumps", "", "interval", "count",
+       "exact jumps over contact-free stretches"),
     _q("kernel_version", "kernel version", "", "interval", "count",
        "the version of the kernels that computed the interval"),
     # with run.rheology, the central layer's scalars (solver.rheology)
