@@ -19,8 +19,10 @@ from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
 from .geometry import min_image
 from .jit import kernel
 from .params import Params
+from .sections import TANGENTIAL_RATIO
 from .state import all_pairs, new_state
 from .steps import snoflo1988_step, verlet_step
+from .timestep import contact_time
 from .workspace import make_workspace
 
 _MAX_STEPS = 10_000_000
@@ -152,9 +154,7 @@ def collide(
         "max_overlap": float(overlap),
         "steps": int(steps),
         "analytic_restitution": math.sqrt(k_load / k_unload),
-        "analytic_contact_time": 0.5
-        * math.pi
-        * (math.sqrt(mu / k_load) + math.sqrt(mu / k_unload)),
+        "analytic_contact_time": contact_time(mu, k_load, k_unload),
         "analytic_max_overlap": speed * math.sqrt(mu / k_load),
     }
 
@@ -236,7 +236,7 @@ def oblique_impact(
     if not 0.0 <= angle < 0.5 * math.pi or speed <= 0.0 or friction <= 0.0:
         raise ValueError("need 0 <= angle < pi/2, speed > 0 and friction > 0")
     k_unload = k_load / restitution**2
-    k_t = k_load * 2.0 / 7.0 if k_tangential is None else k_tangential
+    k_t = k_load * TANGENTIAL_RATIO if k_tangential is None else k_tangential
     prm, state = _pair_scene(k_load, k_unload, mass, dt, "walton_braun", integrator, True,
                              diameter, speed, friction, k_t)  # fmt: skip
     v_n, v_t = speed * math.cos(angle), speed * math.sin(angle)

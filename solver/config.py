@@ -29,7 +29,7 @@ from .sections import (
     SceneConfig,
     Section,
 )
-from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio, estimated_ratio
+from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio, contact_time, estimated_ratio
 
 MAX_FREE_DISKS = 2_000_000
 MAX_STEPS = 10**12
@@ -199,9 +199,8 @@ class RunConfig(Section):
         return self.drive.overburden * self.scene.width * d * d / self.drive.gravity
 
     def contact_time_for(self, reduced_mass: float) -> float:
-        """(pi/2)(sqrt(mu/K1) + sqrt(mu/K2)) [s]."""
-        p = self.particles
-        return 0.5 * math.pi * (math.sqrt(reduced_mass / p.k_load) + math.sqrt(reduced_mass / p.k2))
+        """Contact time of reduced mass mu [kg] on this config's springs [s]."""
+        return contact_time(reduced_mass, self.particles.k_load, self.particles.k2)
 
     @property
     def contact_time(self) -> float:

@@ -99,7 +99,7 @@ def check_event_driven(config: RunConfig) -> None:
             f"{MIN_CELL_COLUMNS} d: numerics.neighbour_search = 'cell_list' is for the soft "
             "method there"
         )
-    spacing = 1.0 + 2.0 * config.scene.jitter
+    spacing = hard_spacing(config)
     if starts_event_driven(config) and config.scene.cols * spacing > config.scene.width:
         raise ValueError(
             f"{method} starts hard disks apart, spaced (1 + 2 jitter) d = {spacing:g} d: "
@@ -115,3 +115,9 @@ def check_event_driven(config: RunConfig) -> None:
             f"{config.n_free * (config.n_free - 1) // 2} pairs there): widen scene.width or "
             "use numerics.method = 'soft'"
         )
+
+
+def hard_spacing(config: RunConfig) -> float:
+    """Lattice spacing of the event-driven method's start, (1 + 2 jitter) [d]: jittered
+    hard disks must start apart."""
+    return 1.0 + 2.0 * config.scene.jitter

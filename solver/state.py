@@ -127,11 +127,6 @@ def new_state(
     )
 
 
-def hard_spacing(config: RunConfig) -> float:
-    """Lattice spacing of the event-driven method's start, (1 + 2 jitter) [d]."""
-    return 1.0 + 2.0 * config.scene.jitter
-
-
 def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     """The thesis's start: centres (j d, i d), vx = u i / (rows + 1), vy = (-1)^n 0.001 vx.
 
@@ -147,7 +142,7 @@ def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     n = np.arange(1, config.n_free + 1)
     spacing = d if sc.polydispersity == 0.0 else config.spacing_d * d
     if config.starts_event_driven:  # hard disks may not start in overlap
-        spacing = hard_spacing(config) * d
+        spacing = method_choice.hard_spacing(config) * d
     pos = np.column_stack([cols.ravel() * spacing, rows.ravel() * spacing]).astype(float)
     vx = u * rows.ravel() / (sc.rows + 1)
     vel = np.column_stack([vx, np.where(n % 2 == 0, 1.0, -1.0) * 0.001 * vx])
@@ -186,7 +181,7 @@ def initial_state(config: RunConfig) -> SolverState:
     top = rec.record(rec.TOP)
     d = config.particles.diameter
     if config.starts_event_driven:  # clear of the top row, which lies within jitter d
-        top["y"] = (config.scene.rows + 1) * hard_spacing(config) * d
+        top["y"] = (config.scene.rows + 1) * method_choice.hard_spacing(config) * d
     elif config.scene.polydispersity == 0.0:
         top["y"] = (config.scene.rows + 1 - 0.05) * d
     else:  # the top row just touching the largest disk the last row could hold

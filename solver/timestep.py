@@ -57,13 +57,19 @@ class AutoStep:
     limit_reached: bool  #: True when the scan stopped at the stability margin, not the error
 
 
+def contact_time(reduced_mass: float, k1: float, k2: float) -> float:
+    """Duration of a hysteretic contact of reduced mass mu [kg], loading K1 and unloading K2
+    [N/m]: (pi/2)(sqrt(mu/K1) + sqrt(mu/K2)) [s], half a period on each spring."""
+    return 0.5 * math.pi * (math.sqrt(reduced_mass / k1) + math.sqrt(reduced_mass / k2))
+
+
 def phase_errors(k1, k2, ratio, integrator, law="walton_braun") -> list[float]:
     """|e - sqrt(K1/K2)| of the head-on collision of two free disks at each of the PHASES
     touch phases k / PHASES, at dt = ratio t_c (inf where the collision never ends) [-]."""
     from .collision import collide
 
     mass, d = 1e-6, 1e-3
-    t_c = 0.5 * math.pi * (math.sqrt(0.5 * mass / k1) + math.sqrt(0.5 * mass / k2))
+    t_c = contact_time(0.5 * mass, k1, k2)
     out = []
     for k in range(PHASES):
         r = collide(k1, k2, mass, ratio * t_c, 1.0, integrator, law, diameter=d, phase=k / PHASES)

@@ -14,6 +14,7 @@ from snoflo.storage.trajectory import chunk_frames
 
 from ..registry import QueueFull
 from ..settings import Settings
+from .errors import unprocessable
 from .schemas import Estimate, RunPublic
 
 #: measured cost of one step on one core (bench/results/solver_speed.json, scaling.json):
@@ -123,10 +124,8 @@ def total(estimates: list[Estimate]) -> Estimate:
 
 
 def _reject(loc: list, msg: str, cost: Estimate | None = None) -> HTTPException:
-    error: dict[str, object] = {"loc": ["body", *loc], "msg": msg, "type": "value_error.limit"}
-    if cost is not None:
-        error["estimate"] = cost.model_dump()
-    return HTTPException(422, [error])
+    extra = {} if cost is None else {"estimate": cost.model_dump()}
+    return unprocessable(["body", *loc], msg, "value_error.limit", **extra)
 
 
 def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Estimate:

@@ -11,6 +11,7 @@ import logging
 import math
 
 from fastapi import FastAPI, Request
+from fastapi import HTTPException as Refusal
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException
@@ -51,6 +52,12 @@ def json_safe(value):
     if isinstance(value, list | tuple):
         return [json_safe(v) for v in value]
     return safe_text(str(value))
+
+
+def unprocessable(loc: list, msg: str, kind: str = "value_error", **extra) -> Refusal:
+    """The 422 of a request the models accepted but the service refuses: one error at `loc`
+    (['body', ...], ['query', name], ['path', name]), in the shape of the models' own."""
+    return Refusal(422, [{"loc": loc, "type": kind, "msg": msg, **extra}])
 
 
 async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:

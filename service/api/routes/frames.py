@@ -32,6 +32,7 @@ from ...render import (
 )
 from ...render_pool import Busy, RenderFailed, RenderPool
 from ..deps import RegistryDep, RunId, SettingsDep
+from ..errors import unprocessable
 from ..schemas import FramePublic, FramesPublic
 
 router = APIRouter(prefix="/runs", tags=["pictures"])
@@ -70,10 +71,6 @@ async def _inspect(registry, run_id: str, index: int = 0) -> tuple[Path, Snapsho
         return await run_in_threadpool(look)
     except SnapshotsBusy as err:
         raise _busy(err) from None
-
-
-def _unprocessable(field: str, msg: str) -> HTTPException:
-    return HTTPException(422, [{"loc": ["query", field], "type": "value_error", "msg": msg}])
 
 
 def _state(request: Request) -> tuple[RenderPool, PictureCache]:
@@ -138,7 +135,7 @@ async def get_frame(
 ) -> FileResponse:
     """Snapshot K (or the newest) as a picture of the field, optionally cropped in x."""
     if (x0 is None) != (x1 is None) or (x0 is not None and x1 is not None and not x0 < x1):
-        raise _unprocessable("x0", "a crop needs both x0 < x1 [d]")
+        raise unprocessable(["query", "x0"], "a crop needs both x0 < x1 [d]")
     window = (x0, x1) if x0 is not None and x1 is not None else None
     stem, fmt = name.split(".")
     run_dir, shots = await _inspect(registry, run_id, -1 if stem == "latest" else int(stem))
@@ -152,7 +149,7 @@ async def get_frame(
     refused = _over_budget("the picture", figure_pixels(inches, PICTURE_DPI), 1,
                            settings.max_picture_pixels)  # fmt: skip
     if refused:
-        raise _unprocessable("x1" if window else "name", refused)
+        raise unprocessable(["query", "x1"] if window else ["path", "name"], refused)
     crop = f"-x{x0!r}-{x1!r}" if window else ""  # exact: crops that differ never share a file
     picture = f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
     path = PictureCache.path(run_dir, picture)
@@ -180,14 +177,14 @@ async def get_film(
                             f"run {run_id} has no committed snapshots yet")  # fmt: skip
     frames = -(-shots.count // every)
     if frames > MAX_FILM_FRAMES:
-        raise _unprocessable("every", f"{shots.count} snapshots give {frames} frames, more "
-                             f"than {MAX_FILM_FRAMES}: ask for every >= "
-                             f"{-(-shots.count // MAX_FILM_FRAMES)}")  # fmt: skip
+        fits = -(-shots.count // MAX_FILM_FRAMES)
+        msg = f"{shots.count} snapshots give {frames} frames, more than {MAX_FILM_FRAMES}"
+        raise unprocessable(["query", "every"], f"{msg}: ask for every >= {fits}")
     inches = figure_inches(shots.period, shots.y_top, shots.d)
     refused = _over_budget("the film", figure_pixels(inches, FILM_DPI), frames,
                            settings.max_film_pixels)  # fmt: skip
     if refused:
-        raise _unprocessable("every", refused + ": ask for a larger every")
+        raise unprocessable(["query", "every"], refused + ": ask for a larger every")
     key = f"{color}-{every}-{fps}"
     path = PictureCache.path(run_dir, f"film-{shots.count}-{key}.gif")
     await _cached(request, path, "film", replaces=f"film-*-{key}.gif", run_dir=run_dir,

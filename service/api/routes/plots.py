@@ -23,6 +23,7 @@ from ...plots import interval_plot, profile_plot, sweep_plot
 from ...sweeps import table_rows, with_summaries
 from ...thesis import beside, matching_table
 from ..deps import RegistryDep, RunId, SweepId
+from ..errors import unprocessable
 
 router = APIRouter(tags=["plots"])
 
@@ -34,7 +35,7 @@ SWEEP_PLOT = rf"^({'|'.join(TABLE_COLUMNS + RHEOLOGY_MEASUREMENTS)})\.svg$"
 
 
 def _unknown(msg: str) -> HTTPException:
-    return HTTPException(422, [{"loc": ["path", "name"], "type": "value_error", "msg": msg}])
+    return unprocessable(["path", "name"], msg)
 
 
 def _svg(body: bytes) -> Response:
@@ -96,8 +97,7 @@ def sweep_plot_svg(
     varied = list(spec["vary"])
     field = against or varied[0]
     if field not in varied:
-        raise HTTPException(422, [{"loc": ["query", "against"], "type": "value_error",
-                                   "msg": f"the sweep varies {', '.join(varied)}"}])  # fmt: skip
+        raise unprocessable(["query", "against"], f"the sweep varies {', '.join(varied)}")
     rows = table_rows(with_summaries(registry, members))
     if rows and name.removesuffix(".svg") not in rows[0]:
         raise _unknown(f"the runs of this sweep do not measure {name.removesuffix('.svg')}")

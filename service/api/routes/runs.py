@@ -18,6 +18,7 @@ from ...registry import QueueFull
 from ..bodies import RunConfigBody
 from ..convert import admit, queue_full, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
+from ..errors import unprocessable
 from ..schemas import ResumeRequest, RunCreated, RunPublic, RunsPublic
 
 router = APIRouter(prefix="/runs", tags=["runs"])
@@ -133,23 +134,14 @@ def resume_run(
     config = config_from_row(row)
     if body is not None and body.duration is not None:
         if body.duration < config.run.duration:
-            raise HTTPException(
-                422,
-                [
-                    {
-                        "loc": ["body", "duration"],
-                        "type": "value_error",
-                        "msg": f"duration {body.duration:g} s is shorter than the run's "
-                        f"{config.run.duration:g} s",
-                    }
-                ],
+            raise unprocessable(
+                ["body", "duration"],
+                f"duration {body.duration:g} s is shorter than the run's {config.run.duration:g} s",
             )
         try:
             config = config.with_duration(body.duration)
         except ValueError as err:
-            raise HTTPException(
-                422, [{"loc": ["body", "duration"], "type": "value_error", "msg": one_line(err)}]
-            ) from None
+            raise unprocessable(["body", "duration"], one_line(err)) from None
         admit(config, settings)
     try:
         resumed = registry.resume(

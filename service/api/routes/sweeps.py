@@ -16,6 +16,7 @@ from ...thesis import beside, matching_table
 from ..bodies import SweepBody
 from ..convert import admit, admit_cost, queue_full, run_public, total
 from ..deps import Mutating, RegistryDep, SettingsDep, SweepId
+from ..errors import unprocessable
 from ..schemas import SweepCreated, SweepPublic, SweepsPublic, SweepSummary
 
 router = APIRouter(prefix="/sweeps", tags=["sweeps"])
@@ -37,33 +38,17 @@ def submit_sweep(body: SweepBody, registry: RegistryDep, settings: SettingsDep) 
     for values in body.vary.values():
         n *= len(values)
     if not body.vary or n == 0:
-        raise HTTPException(
-            422,
-            [
-                {
-                    "loc": ["body", "vary"],
-                    "type": "value_error",
-                    "msg": "vary needs at least one field with values",
-                }
-            ],
-        )
+        raise unprocessable(["body", "vary"], "vary needs at least one field with values")
     if n > settings.max_sweep_runs:
-        raise HTTPException(
-            422,
-            [
-                {
-                    "loc": ["body", "vary"],
-                    "type": "value_error.limit",
-                    "msg": f"{n} combinations exceed the cap of {settings.max_sweep_runs}",
-                }
-            ],
+        raise unprocessable(
+            ["body", "vary"],
+            f"{n} combinations exceed the cap of {settings.max_sweep_runs}",
+            "value_error.limit",
         )
     try:
         combos = expand(body.base, body.vary)
     except ValueError as err:
-        raise HTTPException(
-            422, [{"loc": ["body", "vary"], "type": "value_error", "msg": str(err)}]
-        ) from None
+        raise unprocessable(["body", "vary"], str(err)) from None
     costs = [admit(config, settings, ["vary", str(k)]) for k, (_, config) in enumerate(combos)]
     cost = total(costs)
     admit_cost(cost, settings, ["vary"])
