@@ -1,8 +1,14 @@
-"""Shared fixtures: small configs of the thesis scene; the install replay started early."""
+"""Shared fixtures: small configs of the thesis scene, the app in-process with a client, a
+worker draining the queue; the install replay started early."""
 
 import install_replay
 import pytest
+from fastapi.testclient import TestClient
 
+from snoflo.service.api.main import create_app
+from snoflo.service.registry import Registry
+from snoflo.service.settings import Settings
+from snoflo.service.worker import Worker
 from snoflo.solver import RunConfig
 
 
@@ -31,3 +37,22 @@ def thesis(**sections) -> RunConfig:
 def short_thesis():
     """40 kPa (dense, many multi-contacts), 20 ms in two intervals."""
     return thesis(drive={"overburden": 40000}, run={"duration": 0.02, "interval": 0.01})
+
+
+@pytest.fixture
+def settings(tmp_path):
+    """The service's settings over a fresh data directory, heartbeats fast (a module with
+    other limits defines its own)."""
+    return Settings(data_dir=tmp_path, max_queued=20, heartbeat_seconds=0.05)
+
+
+@pytest.fixture
+def client(settings):
+    """The app of `settings` in-process, addressed as localhost."""
+    with TestClient(create_app(settings), base_url="http://localhost") as c:
+        yield c
+
+
+def drain(settings) -> None:
+    """Run every queued run to its end in this process."""
+    Worker(Registry(settings.data_dir), settings).run(burst=True)

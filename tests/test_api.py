@@ -4,12 +4,11 @@ import math
 
 import h5py
 import pytest
+from conftest import drain
 from fastapi.testclient import TestClient
 
 from snoflo.service.api.main import create_app
-from snoflo.service.registry import Registry
 from snoflo.service.settings import Settings
-from snoflo.service.worker import Worker
 from snoflo.solver import config as config_module
 
 SHORT = {"run": {"duration": 0.01, "interval": 0.005}}
@@ -24,17 +23,6 @@ def settings(tmp_path):
         max_request_bytes=20_000,
         heartbeat_seconds=0.05,
     )
-
-
-@pytest.fixture
-def client(settings):
-    app = create_app(settings)
-    with TestClient(app, base_url="http://localhost") as c:
-        yield c
-
-
-def drain(settings):
-    Worker(Registry(settings.data_dir), settings).run(burst=True)
 
 
 def test_submit_run_and_read_everything(client, settings):

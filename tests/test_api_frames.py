@@ -4,13 +4,12 @@ import io
 
 import h5py
 import pytest
+from conftest import drain
 from fastapi.testclient import TestClient
 from PIL import Image
 
 from snoflo.service.api.main import create_app
-from snoflo.service.registry import Registry
 from snoflo.service.settings import Settings
-from snoflo.service.worker import Worker
 from snoflo.solver import RunConfig
 from snoflo.solver.schedule import schedule
 
@@ -20,20 +19,9 @@ PICTURED = {
 }
 
 
-@pytest.fixture
-def settings(tmp_path):
-    return Settings(data_dir=tmp_path, max_queued=20, heartbeat_seconds=0.05)
-
-
-@pytest.fixture
-def client(settings):
-    with TestClient(create_app(settings), base_url="http://localhost") as c:
-        yield c
-
-
 def run(client, settings, config):
     run_id = client.post("/runs", json=config).json()["id"]
-    Worker(Registry(settings.data_dir), settings).run(burst=True)
+    drain(settings)
     assert client.get(f"/runs/{run_id}").json()["status"] == "completed"
     return run_id
 

@@ -5,6 +5,7 @@ import logging
 import threading
 
 import pytest
+from conftest import drain
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given
 from hypothesis import settings as hyp_settings
@@ -47,12 +48,6 @@ def settings(tmp_path):
     return Settings(
         data_dir=tmp_path, max_queued=5, max_request_bytes=20_000, heartbeat_seconds=0.05
     )
-
-
-@pytest.fixture
-def client(settings):
-    with TestClient(create_app(settings), base_url="http://localhost") as c:
-        yield c
 
 
 def post_raw(client, path: str, text: str):
@@ -213,7 +208,7 @@ def test_a_crashed_run_reports_one_line_and_logs_the_traceback(
     monkeypatch.setattr(executor, "execute", broken)
     rid = client.post("/runs", json=SHORT).json()["id"]
     with caplog.at_level(logging.ERROR, logger="snoflo.executor"):
-        Worker(Registry(settings.data_dir), settings).run(burst=True)
+        drain(settings)
     run = client.get(f"/runs/{rid}").json()
     assert run["status"] == "failed"
     assert run["error"].startswith("internal error: OSError") and "\n" not in run["error"]
@@ -225,7 +220,7 @@ def test_a_solver_failure_reports_its_cause_and_figure_in_one_line(client, setti
     rid = client.post(
         "/runs", json={"drive": {"overburden": 0.01}, "run": {"duration": 0.02, "interval": 0.005}}
     ).json()["id"]
-    Worker(Registry(settings.data_dir), settings).run(burst=True)
+    drain(settings)
     error = client.get(f"/runs/{rid}").json()["error"]
     assert error.startswith("top block flew off: y_top = ") and "\n" not in error
 
@@ -277,7 +272,7 @@ def test_a_known_config_is_found_while_the_queue_is_full(client):
 
 def test_a_resumed_run_is_still_found_by_its_first_config(client, settings):
     rid = client.post("/runs", json=SHORT).json()["id"]
-    Worker(Registry(settings.data_dir), settings).run(burst=True)
+    drain(settings)
     assert client.post(f"/runs/{rid}/resume", json={"duration": 0.02}).status_code == 200
     again = client.post("/runs", json=SHORT)
     assert again.status_code == 200 and again.json()["id"] == rid
@@ -354,7 +349,7 @@ def test_a_sweep_value_of_another_type_is_refused_and_a_coerced_one_stays_a_numb
     assert "drive.overburden: Input should be a valid number" in msg and "\n" not in msg, msg
     r = client.post("/sweeps", json={"base": SHORT, "vary": {"drive.overburden": [1500]}})
     assert r.status_code == 201, r.text
-    Worker(Registry(settings.data_dir), settings).run(burst=True)
+    drain(settings)
     rows = client.get(f"/sweeps/{r.json()['id']}/table").json()["rows"]
     assert rows[0]["drive.overburden"] == 1500.0 and isinstance(rows[0]["drive.overburden"], float)
 

@@ -10,13 +10,10 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
+from conftest import drain
 
-from snoflo.service.api.main import create_app
-from snoflo.service.registry import Registry
 from snoflo.service.settings import Settings
 from snoflo.service.thesis import matching_table
-from snoflo.service.worker import Worker
 from snoflo.solver.config import RunConfig
 from snoflo.solver.outputs import MEASUREMENTS, PROFILES, TABLE_COLUMNS
 
@@ -34,16 +31,6 @@ SVG_NS = {"svg": "http://www.w3.org/2000/svg"}
 @pytest.fixture
 def settings(tmp_path):
     return Settings(data_dir=tmp_path, max_disks=1000, heartbeat_seconds=0.05)
-
-
-@pytest.fixture
-def client(settings):
-    with TestClient(create_app(settings), base_url="http://localhost") as c:
-        yield c
-
-
-def drain(settings):
-    Worker(Registry(settings.data_dir), settings).run(burst=True)
 
 
 def test_the_page_and_its_files_are_served_from_the_package(client):
