@@ -43,9 +43,9 @@ BYTES_PER_DISK = 600
 BYTES_PER_WALL_DISK = 64
 #: per completed interval in the run record, beside its profiles: the row as a dict [bytes]
 BYTES_PER_INTERVAL = 3000
-#: per profile bin: the open interval's sums, and 4 float64 profiles per interval kept twice
-#: (the record and the checkpoint's copy of it) [bytes]
-BYTES_PER_BIN, BYTES_PER_BIN_INTERVAL = 40, 64
+#: per profile bin: the open interval's sums, and 4 float64 profiles per interval in the run
+#: record (checkpoints copy none of it) [bytes]
+BYTES_PER_BIN, BYTES_PER_BIN_INTERVAL = 40, 32
 
 
 class RunConfig(Section):

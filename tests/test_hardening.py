@@ -144,7 +144,7 @@ def test_memory_beyond_a_run_is_refused_with_the_figure():
         "scene": {"width": 10, "rows": 1000, "cols": 10},
         "run": {"duration": 1.0, "interval": 1e-4},
     }
-    expected = (16016 * (40 + 64 * 10_000) + 600 * 10_000 + 64 * 20 + 3000 * 10_000) / 2**30
+    expected = (16016 * (40 + 32 * 10_000) + 600 * 10_000 + 64 * 20 + 3000 * 10_000) / 2**30
     with pytest.raises(ValueError, match=f"needs about {expected:.3g} GiB of memory"):
         RunConfig.model_validate(data)
 
