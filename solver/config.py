@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import sys
 import tomllib
 from collections.abc import Mapping
 from functools import cached_property
@@ -18,7 +17,7 @@ from typing import Any
 
 from pydantic import BaseModel, model_validator
 
-from . import method_choice
+from . import limits, method_choice
 from .sections import (
     DEFAULT_TOLERANCE,
     PARTITION_FROM,
@@ -30,22 +29,6 @@ from .sections import (
     Section,
 )
 from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio, contact_time, estimated_ratio
-
-MAX_FREE_DISKS = 2_000_000
-MAX_STEPS = 10**12
-MAX_BOUNDARIES = 10**6
-#: largest memory one run may need; a worker on a 24 GiB machine runs two at once [bytes]
-MAX_RUN_BYTES = 4 * 2**30
-#: memory per free disk: state, pair list, workspace (bench.scaling measures 506 at 10^5
-#: and 10^6 disks, before the list has had to grow) [bytes]
-BYTES_PER_DISK = 600
-#: per wall disk (floor and block rows) [bytes]
-BYTES_PER_WALL_DISK = 64
-#: per completed interval in the run record, beside its profiles: the row as a dict [bytes]
-BYTES_PER_INTERVAL = 3000
-#: per profile bin: the open interval's sums, and 4 float64 profiles per interval in the run
-#: record (checkpoints copy none of it) [bytes]
-BYTES_PER_BIN, BYTES_PER_BIN_INTERVAL = 40, 32
 
 
 class RunConfig(Section):
@@ -70,9 +53,10 @@ class RunConfig(Section):
                 f"{self.spacing_d:g} d do not fit in scene.width = {sc.width}: at most "
                 f"{math.floor(sc.width / self.spacing_d)} columns"
             )
-        if self.n_free > MAX_FREE_DISKS:
+        if self.n_free > limits.MAX_FREE_DISKS:
             raise ValueError(
-                f"scene.rows x scene.cols = {self.n_free} free disks exceeds {MAX_FREE_DISKS}"
+                f"scene.rows x scene.cols = {self.n_free} free disks exceeds "
+                f"{limits.MAX_FREE_DISKS}"
             )
         if self.numerics.partitions is not None and self.numerics.partitions > self.n_free:
             raise ValueError(
@@ -84,7 +68,7 @@ class RunConfig(Section):
                 "run.rheology = false needs disks of one size: the solid fraction of a "
                 "polydisperse run is measured with the rheology's area sums"
             )
-        self._check_schedule()
+        limits.check_schedule(self)
         if self.numerics.method != "soft":
             method_choice.check_event_driven(self)
         if not self.contact_time > 0.0:
@@ -92,11 +76,11 @@ class RunConfig(Section):
                 f"particles.mass = {self.particles.mass:g} kg with these stiffnesses "
                 "gives no resolvable contact time"
             )
-        self._check_representable()
-        if self.expected_steps > MAX_STEPS:
+        limits.check_representable(self)
+        if self.expected_steps > limits.MAX_STEPS:
             raise ValueError(
                 f"run.duration / numerics.dt = {self.expected_steps:.3g} steps exceeds "
-                f"{MAX_STEPS:.0e}"
+                f"{limits.MAX_STEPS:.0e}"
             )
         limit = self.stability_limit
         if self.numerics.dt != "auto" and self.numerics.check_stability and self.dt_over_tc > limit:
@@ -108,70 +92,6 @@ class RunConfig(Section):
                 f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false"
             )
         return self
-
-    def _check_schedule(self) -> None:
-        """Refuse durations, intervals and output times that make no schedule."""
-        rn = self.run
-        if rn.interval > rn.duration:
-            raise ValueError(
-                f"run.interval = {rn.interval:g} s exceeds run.duration = {rn.duration:g} s"
-            )
-        n = rn.duration / rn.interval
-        if not n <= MAX_BOUNDARIES:
-            raise ValueError(
-                f"run.interval = {rn.interval:g} s gives more than {MAX_BOUNDARIES} "
-                f"intervals in run.duration = {rn.duration:g} s"
-            )
-        if abs(n - round(n)) > 1e-9 * n:
-            raise ValueError(
-                f"run.duration = {rn.duration:g} s is not a whole number of "
-                f"run.interval = {rn.interval:g} s"
-            )
-        if rn.warmup_intervals >= self.n_intervals:
-            raise ValueError(
-                f"run.warmup_intervals = {rn.warmup_intervals} leaves none of the "
-                f"{self.n_intervals} intervals"
-            )
-        for name in ("checkpoint_every", "snapshot_every"):
-            every = getattr(rn, name)
-            if every is not None and rn.duration / every > MAX_BOUNDARIES:
-                raise ValueError(
-                    f"run.{name} = {every:g} s gives more than {MAX_BOUNDARIES} "
-                    f"boundaries in run.duration = {rn.duration:g} s"
-                )
-
-    def _check_representable(self) -> None:
-        """Refuse configs whose derived quantities or arrays a worker cannot hold."""
-        m_top = self.top_mass
-        if not (math.isfinite(m_top) and m_top >= sys.float_info.min):
-            raise ValueError(
-                f"drive.overburden = {self.drive.overburden:g} Pa gives a top-block mass m_top = "
-                f"P W d^2 / g = {m_top:g} kg, which is not a positive finite number"
-            )
-        for name, value in (
-            ("contact time", self.contact_time),
-            ("dt/t_c", self.estimated_step / self.contact_time),
-            ("top-block contact time", self.contact_time_for(self.block_reduced_mass)),
-        ):
-            if not (math.isfinite(value) and value >= sys.float_info.min):
-                raise ValueError(
-                    f"the {name} of this config is {value:g}: not a positive finite "
-                    "number (check particles.mass, k_load and numerics.dt)"
-                )
-        bins = self.ceiling_d / self.run.profile_bin
-        if not bins <= MAX_RUN_BYTES / BYTES_PER_BIN:
-            raise ValueError(
-                f"run.profile_bin = {self.run.profile_bin:g} d gives {bins:.3g} profile "
-                f"bins up to the ceiling at {self.ceiling_d:g} d, beyond what a run can hold"
-            )
-        need = self.memory_bytes
-        if need > MAX_RUN_BYTES:
-            raise ValueError(
-                f"this run needs about {need / 2**30:.3g} GiB of memory ({self.n_free} free disks, "
-                f"{self.profile_bins} profile bins x {self.n_intervals} intervals), more than the "
-                f"{MAX_RUN_BYTES / 2**30:g} GiB a run may use: fewer disks or intervals, or a "
-                "coarser run.profile_bin"
-            )
 
     # --- derived values ---------------------------------------------------------------------
     @property
@@ -326,13 +246,7 @@ class RunConfig(Section):
     @property
     def memory_bytes(self) -> float:
         """Estimated memory of the run in a worker: state, list, run record [bytes]."""
-        bins, n = self.ceiling_d / self.run.profile_bin, self.n_intervals
-        return (
-            BYTES_PER_DISK * self.n_free
-            + BYTES_PER_WALL_DISK * 2 * self.scene.width
-            + bins * (BYTES_PER_BIN + BYTES_PER_BIN_INTERVAL * n)
-            + BYTES_PER_INTERVAL * n
-        )
+        return limits.memory_bytes(self)
 
     @property
     def expected_steps(self) -> float:
