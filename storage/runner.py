@@ -25,7 +25,7 @@ from .background import OrderedWriter
 from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest, record_head
 from .results import ResultsFile
 from .rundir import package_version, read_config, write_config
-from .trajectory import TrajectoryWriter, wall_positions
+from .trajectory import Layout, Snapshot, TrajectoryWriter, wall_positions
 
 
 class RunDirectoryError(ValueError):
@@ -52,10 +52,9 @@ class _DirectoryRun:
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.snapshots:
             state = self.sim.state
-            self.trajectory = TrajectoryWriter(
-                run_dir, config.n_free, config.scene.width, package_version(), self.frames,
-                2.0 * state.radius if state.has("radius") else None,
-            )  # fmt: skip
+            sizes = 2.0 * state.radius if state.has("radius") else None
+            layout = Layout(config.n_free, config.scene.width, package_version(), sizes)
+            self.trajectory = TrajectoryWriter(run_dir, layout, self.frames)
             if ckpt is None:
                 self._snapshot()
 
@@ -113,7 +112,7 @@ class _DirectoryRun:
             raise RuntimeError("a snapshot of a run that takes none")
         s, prm = self.sim.state, self.sim.params
         top = s.top[0]
-        walls = wall_positions(prm.n_wall, prm.d, prm.period, prm.x_floor, top["x"], top["y"])
+        walls = wall_positions(prm.n_wall, prm.d, prm.period, prm.x_floor, (top["x"], top["y"]))
         wall_vel = np.zeros_like(walls)
         wall_vel[prm.n_wall :] = (prm.u, top["vy"])
         listed = slice(0, s.n_pairs)
@@ -122,9 +121,10 @@ class _DirectoryRun:
         contacts = (s.pair_i[listed][touching].copy(), s.pair_j[listed][touching].copy(),
                     force[touching].copy())  # fmt: skip
         self.frames += 1
-        self.writer.submit(self.trajectory.append, int(s.counters[0]["steps"]), self.sim.time,
-                           s.pos.copy(), s.vel.copy(), walls, wall_vel, prm.period,
-                           float(top["y"]), float(top["x"]), prm.d, contacts)  # fmt: skip
+        snap = Snapshot(int(s.counters[0]["steps"]), self.sim.time, s.pos.copy(), s.vel.copy(),
+                        walls, wall_vel, prm.period, float(top["y"]), float(top["x"]), prm.d,
+                        contacts)  # fmt: skip
+        self.writer.submit(self.trajectory.append, snap)
 
     def on_boundary(self, sim: Simulation, boundary: Boundary) -> None:
         if boundary.snapshot and self.trajectory is not None:

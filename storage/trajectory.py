@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import getpass
 from pathlib import Path
+from typing import NamedTuple
 
 import h5py
 import numpy as np
@@ -60,19 +61,49 @@ ELEMENTS = (
 )
 
 
-def wall_positions(n_wall: int, d: float, period: float, x_floor: float, top_x: float,
-                   y_top: float) -> np.ndarray:  # fmt: skip
-    """Centres (2W, 2) [m] of the floor row (ids 0..W-1) and the top row (W..2W-1)."""
+class Layout(NamedTuple):
+    """What a trajectory file is laid out for: free disks N, wall disks per row W, the
+    writing package's version, and the free disks' diameters [m] when they differ."""
+
+    n_free: int
+    n_wall: int
+    version: str
+    diameters: np.ndarray | None = None
+
+
+class Snapshot(NamedTuple):
+    """One frame, in SI units: step, time [s], free disks' positions and velocities (N, 2)
+    [m, m/s], wall rows' (2W, 2), cell period, top height, top row's shift, diameter [m],
+    and the pairs in contact (i, j, normal force [N])."""
+
+    step: int
+    time: float
+    pos: np.ndarray
+    vel: np.ndarray
+    walls: np.ndarray
+    wall_vel: np.ndarray
+    period: float
+    y_top: float
+    top_x: float
+    d: float
+    contacts: tuple
+
+
+def wall_positions(n_wall: int, d: float, period: float, x_floor: float,
+                   top: tuple[float, float]) -> np.ndarray:  # fmt: skip
+    """Centres (2W, 2) [m] of the floor row (ids 0..W-1, shifted by x_floor) and the top row
+    (W..2W-1) at `top` = (shift, height)."""
+    top_x, y_top = top
     x = (np.arange(n_wall) + 0.5) * d
     floor = np.column_stack([np.mod(x + x_floor, period), np.zeros(n_wall)])
-    top = np.column_stack([np.mod(x + top_x, period), np.full(n_wall, y_top)])
-    return np.vstack([floor, top])
+    row = np.column_stack([np.mod(x + top_x, period), np.full(n_wall, y_top)])
+    return np.vstack([floor, row])
 
 
 def walls_of_layout_1(n_wall: int, d: float, period: float, y_top: float) -> np.ndarray:
     """The wall rows (2W, 2) of a 0.1.x frame, which stored no block shift: the floor
     exact, the top row's x NaN (units of the arguments)."""
-    walls = wall_positions(n_wall, d, period, 0.0, 0.0, y_top)
+    walls = wall_positions(n_wall, d, period, 0.0, (0.0, y_top))
     walls[n_wall:, 0] = np.nan
     return walls
 
@@ -94,8 +125,8 @@ def _element(f, path, shape, unit):
     value.attrs["unit"] = unit
 
 
-def _create(path: Path, n_free: int, n_wall: int, version: str,
-            diameters: np.ndarray | None = None) -> None:  # fmt: skip
+def _create(path: Path, layout: Layout) -> None:
+    n_free, n_wall, version, diameters = layout
     with h5py.File(path, "w", libver="latest") as f:
         h5md = f.create_group("h5md")
         h5md.attrs["version"] = np.array([1, 1])
@@ -177,15 +208,15 @@ def _copy_contacts(src, dst, frames: int) -> None:
         out[name][:] = src[f"snoflo/contacts/{name}"][: int(offset[-1])]
 
 
-def _rebuild(path: Path, n_free: int, n_wall: int, version: str, frames: int,
-             diameters: np.ndarray | None = None) -> None:  # fmt: skip
+def _rebuild(path: Path, layout: Layout, frames: int) -> None:
     """Replace the file by a clean copy of its first `frames` frames (in this layout).
 
     A writer killed in SWMR mode leaves the file flagged as open; SWMR readers still read it,
     so the committed frames are copied into a fresh file that replaces it atomically.
     """
     with atomic_path(path) as tmp:
-        _create(tmp, n_free, n_wall, version, diameters)
+        _create(tmp, layout)
+        n_wall = layout.n_wall
         with h5py.File(path, "r", libver="latest", swmr=True) as src, h5py.File(tmp, "a") as dst:
             available = int(src["snoflo/committed_frames"][0])
             if available < frames:
@@ -211,40 +242,36 @@ def _rebuild(path: Path, n_free: int, n_wall: int, version: str, frames: int,
 class TrajectoryWriter:
     """Appends snapshots; open for the length of a run, closed (and resumable) after it."""
 
-    def __init__(self, run_dir: Path, n_free: int, n_wall: int, version: str, committed: int = 0,
-                 diameters: np.ndarray | None = None):  # fmt: skip
-        """Open (or create) the file holding exactly `committed` frames (the checkpoint's);
-        `diameters` [m] of the free disks when they differ in size."""
+    def __init__(self, run_dir: Path, layout: Layout, committed: int = 0):
+        """Open (or create) the file holding exactly `committed` frames (the checkpoint's)."""
         path = Path(run_dir) / TRAJECTORY_NAME
         if path.exists():
-            _rebuild(path, n_free, n_wall, version, committed, diameters)
+            _rebuild(path, layout, committed)
         else:
             if committed:
                 raise RuntimeError(f"{path} is missing {committed} committed frames")
-            _create(path, n_free, n_wall, version, diameters)
+            _create(path, layout)
         self.file = h5py.File(path, "a", libver="latest")
         self.frames = committed
         self.file.swmr_mode = True
 
-    def append(self, step: int, time: float, pos: np.ndarray, vel: np.ndarray,
-               walls: np.ndarray, wall_vel: np.ndarray, period: float, y_top: float,
-               top_x: float, d: float, contacts: tuple) -> None:  # fmt: skip
-        """Write one frame (SI arguments: m, m/s; walls (2W, 2); contacts (i, j, force [N]))
-        and flush it; the frame counts once the counter is bumped."""
+    def append(self, snap: Snapshot) -> None:
+        """Write one frame and flush it; the frame counts once the counter is bumped."""
         n = self.frames
-        self._append_contacts(*contacts)
+        self._append_contacts(*snap.contacts)
+        step, time, period, y_top, d = snap.step, snap.time, snap.period, snap.y_top, snap.d
 
         def flat3(xy: np.ndarray, scale: float) -> np.ndarray:
             return np.column_stack([xy * scale, np.zeros(len(xy))])
 
         values = {
             "particles/disks/box/edges": np.array([period, y_top, d]) * NM_PER_M,
-            "particles/disks/position": flat3(pos, NM_PER_M),
-            "particles/disks/velocity": flat3(vel, 1.0),
-            "particles/walls/position": flat3(walls, NM_PER_M),
-            "particles/walls/velocity": flat3(wall_vel, 1.0),
+            "particles/disks/position": flat3(snap.pos, NM_PER_M),
+            "particles/disks/velocity": flat3(snap.vel, 1.0),
+            "particles/walls/position": flat3(snap.walls, NM_PER_M),
+            "particles/walls/velocity": flat3(snap.wall_vel, 1.0),
             "observables/top_y": y_top * NM_PER_M,
-            "observables/top_x": top_x * NM_PER_M,
+            "observables/top_x": snap.top_x * NM_PER_M,
         }
         for group, value in values.items():
             for name, data in (("step", step), ("time", time), ("value", value)):

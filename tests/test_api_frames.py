@@ -3,6 +3,7 @@
 import io
 
 import h5py
+import numpy as np
 import pytest
 from conftest import drain
 from fastapi.testclient import TestClient
@@ -12,6 +13,7 @@ from snoflo.service.api.main import create_app
 from snoflo.service.settings import Settings
 from snoflo.solver import RunConfig
 from snoflo.solver.schedule import schedule
+from snoflo.storage.trajectory import Layout, Snapshot, TrajectoryWriter, wall_positions
 
 PICTURED = {
     "drive": {"overburden": 40000},
@@ -79,22 +81,15 @@ def test_clear_errors_for_what_a_run_cannot_show(client, settings):
 def test_a_running_runs_latest_frame_is_there_while_it_runs(client, settings):
     """Frames the worker has committed are served while the trajectory is still open for
     writing (SWMR), and `latest` follows them."""
-    import numpy as np
-
-    from snoflo.storage.trajectory import TrajectoryWriter, wall_positions
-
     run_id = client.post("/runs", json=PICTURED).json()["id"]  # queued: no worker drains it
     run_dir = settings.data_dir / "runs" / run_id
     run_dir.mkdir(parents=True)
-    writer = TrajectoryWriter(run_dir, 9, 4, "test")
+    writer = TrajectoryWriter(run_dir, Layout(9, 4, "test"))
     d = 1e-3
     pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1) * d] for k in range(9)])
-    walls = wall_positions(4, d, 4 * d, 0.0, 0.0, 4 * d)
-    no_contacts = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
     try:
         for k in range(2):
-            writer.append(k, k * 1e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls),
-                          4 * d, 4 * d, 0.0, d, no_contacts)  # fmt: skip
+            writer.append(_snapshot(k, pos))
             assert client.get(f"/runs/{run_id}/frames").json()["count"] == k + 1
             r = client.get(f"/runs/{run_id}/frames/latest.png")
             assert r.status_code == 200 and r.headers["content-type"] == "image/png"
@@ -104,21 +99,22 @@ def test_a_running_runs_latest_frame_is_there_while_it_runs(client, settings):
         writer.close()
 
 
+def _snapshot(k, pos, d=1e-3):
+    """Frame k of nine disks at `pos` in a cell of four diameters, at rest, no contacts."""
+    walls = wall_positions(4, d, 4 * d, 0.0, (0.0, 4 * d))
+    none = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+    return Snapshot(k, k * 1e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls), 4 * d,
+                    4 * d, 0.0, d, none)  # fmt: skip
+
+
 def _trajectory(run_dir, frames):
     """A trajectory of nine disks with `frames` snapshots, left open for writing (SWMR)."""
-    import numpy as np
-
-    from snoflo.storage.trajectory import TrajectoryWriter, wall_positions
-
     run_dir.mkdir(parents=True, exist_ok=True)
-    writer = TrajectoryWriter(run_dir, 9, 4, "test")
+    writer = TrajectoryWriter(run_dir, Layout(9, 4, "test"))
     d = 1e-3
     pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1) * d] for k in range(9)])
-    walls = wall_positions(4, d, 4 * d, 0.0, 0.0, 4 * d)
-    none = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
     for k in range(frames):
-        writer.append(k, k * 1e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls),
-                      4 * d, 4 * d, 0.0, d, none)  # fmt: skip
+        writer.append(_snapshot(k, pos))
     return writer
 
 
@@ -183,16 +179,9 @@ def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path
             first = client.get(f"/runs/{run_id}/film.gif")
             assert first.status_code == 200
             assert [p.name for p in pictures.glob("film-*")] == ["film-3-speed-1-10.gif"]
-            import numpy as np
-
-            from snoflo.storage.trajectory import wall_positions
-
             d = 1e-3
             pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1.5) * d] for k in range(9)])
-            walls = wall_positions(4, d, 4 * d, 0.0, 0.0, 4 * d)
-            none = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
-            writer.append(3, 3e-3, pos, np.zeros_like(pos), walls, np.zeros_like(walls),
-                          4 * d, 4 * d, 0.0, d, none)  # fmt: skip
+            writer.append(_snapshot(3, pos))
             assert (
                 Image.open(io.BytesIO(client.get(f"/runs/{run_id}/film.gif").content)).n_frames == 4
             )

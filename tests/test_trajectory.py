@@ -86,7 +86,7 @@ def test_the_walls_are_where_the_solver_puts_them(run_dir):
     assert np.all(walls[:4, 1] == 0) and np.all(walls[4:, 1] == pytest.approx(top["y"]))
     np.testing.assert_allclose(wall_vel[4:, :2], np.tile([5.0, top["vy"]], (4, 1)))
     assert np.all(wall_vel[:4] == 0)
-    np.testing.assert_allclose(wall_positions(4, d, period, 0.0, 0.0, 0.0)[:4, 0],
+    np.testing.assert_allclose(wall_positions(4, d, period, 0.0, (0.0, 0.0))[:4, 0],
                                [0.5e-3, 1.5e-3, 2.5e-3, 3.5e-3])  # fmt: skip
 
 
