@@ -229,19 +229,20 @@ def _window(text: str | None) -> tuple[float, float] | None:
 
 
 def _cmd_render(args) -> int:
-    from .render import render
+    from .render import Look, render
 
-    paths = render(Path(args.dir), Path(args.out or Path(args.dir) / "frames"), args.every,
-                   args.color, args.format, _window(args.window), args.forces)  # fmt: skip
+    look = Look(args.color, _window(args.window), args.forces)
+    paths = render(Path(args.dir), Path(args.out or Path(args.dir) / "frames"), args.every, look,
+                   args.format)  # fmt: skip
     print(f"wrote {len(paths)} frames into {paths[0].parent if paths else args.out}")
     return 0
 
 
 def _cmd_film(args) -> int:
-    from .render import film
+    from .render import Look, film
 
-    writer, path = film(Path(args.dir), Path(args.output), args.fps, args.every, args.color,
-                        _window(args.window), args.forces, args.dpi)  # fmt: skip
+    look = Look(args.color, _window(args.window), args.forces, args.dpi)
+    writer, path = film(Path(args.dir), Path(args.output), args.fps, args.every, look)
     print(f"wrote {path} with the {writer} writer")
     return 0
 

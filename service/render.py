@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import h5py
 import numpy as np
@@ -268,34 +269,46 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
 PICTURE_DPI, FILM_DPI = 110, 80
 
 
-def write_frame(run_dir: Path, index: int, out: Path, colour: str = "speed",
-                fmt: str = "png", window: tuple[float, float] | None = None,
-                forces: bool = False) -> Path:  # fmt: skip
+class Look(NamedTuple):
+    """How the field is drawn: disks coloured by `colour` (COLOURINGS), x cropped to
+    `window` (x0, x1) [d], force chains or not, at `dpi` (None: PICTURE_DPI for a
+    picture, FILM_DPI for a film's frames)."""
+
+    colour: str = "speed"
+    window: tuple[float, float] | None = None
+    forces: bool = False
+    dpi: int | None = None
+
+
+#: the default: coloured by speed, the whole cell, no force chains
+SPEED = Look()
+
+
+def write_frame(run_dir: Path, index: int, out: Path, look: Look = SPEED,
+                fmt: str = "png") -> Path:  # fmt: skip
     """Write snapshot `index` of a run as one picture (png or svg) to `out`."""
     if fmt not in ("png", "svg"):
         raise ValueError(f"format must be png or svg, not {fmt!r}")
-    fig, _ = draw(read_frame(run_dir, index), colour, window, forces=forces)
-    fig.savefig(out, format=fmt, dpi=PICTURE_DPI)
+    fig, _ = draw(read_frame(run_dir, index), look.colour, look.window, forces=look.forces)
+    fig.savefig(out, format=fmt, dpi=look.dpi or PICTURE_DPI)
     return Path(out)
 
 
-def render(run_dir: Path, out_dir: Path, every: int = 1, colour: str = "speed",
-           fmt: str = "png", window: tuple[float, float] | None = None,
-           forces: bool = False) -> list[Path]:  # fmt: skip
+def render(run_dir: Path, out_dir: Path, every: int = 1, look: Look = SPEED,
+           fmt: str = "png") -> list[Path]:  # fmt: skip
     """Write every `every`-th frame of a run as frame-NNNNN.png (or .svg); returns the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    return [write_frame(run_dir, k, out_dir / f"frame-{k:05d}.{fmt}", colour, fmt, window, forces)
+    return [write_frame(run_dir, k, out_dir / f"frame-{k:05d}.{fmt}", look, fmt)
             for k in range(0, frame_count(run_dir), max(1, every))]  # fmt: skip
 
 
-def _film_figures(run_dir: Path, indices: list[int], colour: str,
-                  window: tuple[float, float] | None, forces: bool):  # fmt: skip
+def _film_figures(run_dir: Path, indices: list[int], look: Look):
     """The figures of a film's frames, one at a time, all of the first one's size."""
     size = None
     for k in indices:
-        fig, _ = draw(read_frame(run_dir, k), colour, window,
-                      8.0 if size is None else size[0], forces)  # fmt: skip
+        fig, _ = draw(read_frame(run_dir, k), look.colour, look.window,
+                      8.0 if size is None else size[0], look.forces)  # fmt: skip
         if size is None:
             size = fig.get_size_inches()
         fig.set_size_inches(size)
@@ -328,9 +341,8 @@ def write_gif(figures, out: Path, fps: int, dpi: int) -> int:
     return count
 
 
-def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = "speed",
-         window: tuple[float, float] | None = None, forces: bool = False,
-         dpi: int = FILM_DPI) -> tuple[str, Path]:  # fmt: skip
+def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1,
+         look: Look = SPEED) -> tuple[str, Path]:  # fmt: skip
     """Write a film of the run's frames: .gif (streamed, see write_gif), .mp4 with ffmpeg, or,
     without ffmpeg, a .gif beside the .mp4 asked for. Returns (writer used, path written)."""
     from matplotlib.animation import FFMpegWriter
@@ -341,7 +353,8 @@ def film(run_dir: Path, out: Path, fps: int = 10, every: int = 1, colour: str = 
     indices = list(range(0, frame_count(run_dir), max(1, every)))
     if not indices:
         raise ValueError(f"{Path(run_dir).name} has no committed snapshots yet")
-    figures = _film_figures(run_dir, indices, colour, window, forces)
+    figures = _film_figures(run_dir, indices, look)
+    dpi = look.dpi or FILM_DPI
     if out.suffix == ".mp4" and FFMpegWriter.isAvailable():
         first = next(figures)
         writer = FFMpegWriter(fps=fps)

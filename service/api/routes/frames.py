@@ -23,6 +23,7 @@ from ...picture_cache import PictureCache
 from ...render import (
     FILM_DPI,
     PICTURE_DPI,
+    Look,
     Snapshots,
     SnapshotsBusy,
     figure_inches,
@@ -153,8 +154,8 @@ async def get_frame(
     crop = f"-x{x0!r}-{x1!r}" if window else ""  # exact: crops that differ never share a file
     picture = f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
     path = PictureCache.path(run_dir, picture)
-    await _cached(request, path, "frame", run_dir=str(run_dir), index=k, colour=color,
-                  fmt=fmt, window=window, forces=forces)  # fmt: skip
+    await _cached(request, path, "frame", run_dir=str(run_dir), index=k,
+                  look=Look(color, window, forces), fmt=fmt)  # fmt: skip
     return FileResponse(path, media_type=MEDIA[fmt])
 
 
@@ -188,5 +189,5 @@ async def get_film(
     key = f"{color}-{every}-{fps}"
     path = PictureCache.path(run_dir, f"film-{shots.count}-{key}.gif")
     await _cached(request, path, "film", replaces=f"film-*-{key}.gif", run_dir=run_dir,
-                  fps=fps, every=every, colour=color)  # fmt: skip
+                  fps=fps, every=every, look=Look(color))  # fmt: skip
     return FileResponse(path, media_type=MEDIA["gif"], filename=f"{run_id}.gif")
