@@ -21,7 +21,7 @@ from pathlib import Path
 
 from .executor import run_leased
 from .jobs import JobStatus
-from .registry import Registry
+from .registry import Registry, Report
 from .settings import Settings
 
 log = logging.getLogger("snoflo.dask")
@@ -34,7 +34,7 @@ def dask_task(run_id: str, data_dir: str, owner: str, settings_json: str) -> str
     row = registry.get(run_id)
     if row is None:
         return "run gone"
-    ours, _ = registry.heartbeat(run_id, owner, settings.lease_seconds, row["sim_time"], None, None)
+    ours, _ = registry.heartbeat(run_id, owner, settings.lease_seconds, Report(row["sim_time"]))
     if not ours:  # reclaimed meanwhile: another task owns the run now
         return "lease lost"
     return run_leased(registry, settings, owner, row, threading.Event())

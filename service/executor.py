@@ -21,6 +21,7 @@ from snoflo.storage.rundir import read_config
 from snoflo.storage.runner import resume_directory, run_to_directory
 
 from .jobs import JobStatus, config_from_row
+from .registry import Report
 
 log = logging.getLogger("snoflo.executor")
 
@@ -97,27 +98,18 @@ def internal_error(err: BaseException) -> str:
     )
 
 
-def _heartbeat(
-    registry,
-    settings,
-    owner: str,
-    run_id: str,
-    progress: Progress,
-    done: threading.Event,
-    stopping: threading.Event,
-) -> None:
+def _heartbeat(registry, settings, owner: str, run_id: str, progress: Progress,
+               done: threading.Event) -> None:  # fmt: skip
+    """Until `done`: extend the lease, report progress, pass on a cancel or a lost lease
+    (the worker's own stop the solver sees in Progress.update)."""
     while not done.wait(settings.heartbeat_seconds):
-        sim_time, rate, eta = progress.snapshot()
-        ours, cancel = registry.heartbeat(
-            run_id, owner, settings.lease_seconds, sim_time, rate, eta
-        )
+        report = Report(*progress.snapshot())
+        ours, cancel = registry.heartbeat(run_id, owner, settings.lease_seconds, report)
         registry.worker_seen(owner, os.getpid(), run_id)
         if not ours:
             progress.request_stop("lease lost")
         elif cancel:
             progress.request_stop("cancel")
-        elif stopping.is_set():
-            progress.request_stop("shutdown")
 
 
 def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Event) -> str:
@@ -137,9 +129,7 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
     progress = Progress(row["sim_time"], config.run.duration, stopping)
     done = threading.Event()
     beat = threading.Thread(
-        target=_heartbeat,
-        daemon=True,
-        args=(registry, settings, owner, run_id, progress, done, stopping),
+        target=_heartbeat, daemon=True, args=(registry, settings, owner, run_id, progress, done)
     )
     beat.start()
     outcome: JobStatus | None = JobStatus.completed

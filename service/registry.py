@@ -16,6 +16,7 @@ import time
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
+from typing import NamedTuple
 
 from .jobs import JobStatus
 
@@ -66,6 +67,24 @@ CREATE TABLE IF NOT EXISTS workers (
     run_id TEXT
 );
 """
+
+
+class Submission(NamedTuple):
+    """A run as the registry takes it: the canonical config JSON, its content hash and its
+    duration [s]."""
+
+    config_json: str
+    config_hash: str
+    duration: float
+
+
+class Report(NamedTuple):
+    """A worker's progress on its run: simulated time [s], steps per second, expected wall
+    time to completion [s] (None while unknown)."""
+
+    sim_time: float
+    steps_per_s: float | None = None
+    eta_s: float | None = None
 
 
 class QueueFull(Exception):
@@ -124,9 +143,7 @@ class Registry:
     # --- runs ------------------------------------------------------------------------------
     def submit(
         self,
-        config_json: str,
-        config_hash: str,
-        duration: float,
+        item: Submission,
         max_attempts: int,
         force: bool = False,
         now: float | None = None,
@@ -136,20 +153,18 @@ class Registry:
 
         Returns (row, created). Raises QueueFull when a new run would pass `max_queued`.
         """
-        ((row, created),) = self.submit_many(
-            [(config_json, config_hash, duration)], max_attempts, force, now, max_queued
-        )
+        ((row, created),) = self.submit_many([item], max_attempts, force, now, max_queued)
         return row, created
 
     def submit_many(
         self,
-        items: list[tuple[str, str, float]],
+        items: list[Submission],
         max_attempts: int,
         force: bool = False,
         now: float | None = None,
         max_queued: int | None = None,
     ) -> list[tuple[dict, bool]]:
-        """Queue (config_json, config_hash, duration) items in one transaction: the known
+        """Queue submissions in one transaction: the known
         configs are looked up first, and only the new runs count against `max_queued`."""
         now = time.time() if now is None else now
         with self._transaction() as db:
@@ -243,17 +258,11 @@ class Registry:
         return dict(row) if row else None
 
     def heartbeat(
-        self,
-        run_id: str,
-        owner: str,
-        lease_s: float,
-        sim_time: float,
-        steps_per_s: float | None,
-        eta_s: float | None,
-        now: float | None = None,
+        self, run_id: str, owner: str, lease_s: float, report: Report, now: float | None = None
     ) -> tuple[bool, bool]:
         """Extend the lease and record progress. Returns (still ours, cancel requested)."""
         now = time.time() if now is None else now
+        sim_time, steps_per_s, eta_s = report
         with self._transaction() as db:
             row = db.execute(
                 "UPDATE runs SET lease_expires_at = ?, sim_time = ?, steps_per_s = ?, eta_s = ?, "

@@ -12,7 +12,7 @@ from hypothesis import settings as hyp_settings
 from hypothesis import strategies as st
 
 from snoflo.service.api.main import create_app
-from snoflo.service.registry import QueueFull, Registry
+from snoflo.service.registry import QueueFull, Registry, Submission
 from snoflo.service.settings import Settings
 from snoflo.service.worker import Worker
 from snoflo.solver.config import RunConfig
@@ -287,7 +287,7 @@ def test_the_queue_cap_holds_under_concurrent_submits(tmp_path):
     def submit(k):
         reg = Registry(tmp_path)  # a connection of its own, as another API process would have
         try:
-            reg.submit(f'{{"k": {k}}}', f"hash-{k}", 1.0, 3, max_queued=7)
+            reg.submit(Submission(f'{{"k": {k}}}', f"hash-{k}", 1.0), 3, max_queued=7)
             result = "created"
         except QueueFull:
             result = "full"
@@ -323,7 +323,7 @@ def test_the_bearer_scheme_is_case_insensitive(settings, scheme):
 
 def test_a_stored_config_that_no_longer_validates_fails_its_run_not_the_worker(settings):
     registry = Registry(settings.data_dir)
-    row, _ = registry.submit('{"drive": {"overburden": NaN}}', "old-hash", 1.0, 3)
+    row, _ = registry.submit(Submission('{"drive": {"overburden": NaN}}', "old-hash", 1.0), 3)
     Worker(registry, settings).run(burst=True)
     done = registry.get(row["id"])
     assert done["status"] == "failed" and done["error"].startswith("invalid config: ")

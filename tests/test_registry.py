@@ -10,12 +10,12 @@ import threading
 import pytest
 
 from snoflo.service.jobs import JobStatus
-from snoflo.service.registry import QueueFull, Registry
+from snoflo.service.registry import QueueFull, Registry, Report, Submission
 
 
 def submit(reg, text="{}", digest="h1", force=False, now=0.0, max_queued=None):
     return reg.submit(
-        text, digest, 1.0, max_attempts=2, force=force, now=now, max_queued=max_queued
+        Submission(text, digest, 1.0), max_attempts=2, force=force, now=now, max_queued=max_queued
     )
 
 
@@ -68,9 +68,9 @@ class RegistryContract:
         row, _ = submit(reg)
         reg.claim("w1", 5, now=0.0)
         assert reg.heartbeat(
-            row["id"], "w1", 5, sim_time=0.3, steps_per_s=1e6, eta_s=2.0, now=4.0
+            row["id"], "w1", 5, Report(sim_time=0.3, steps_per_s=1e6, eta_s=2.0), now=4.0
         ) == (True, False)
-        assert reg.heartbeat(row["id"], "intruder", 5, 0.3, None, None, now=4.0) == (False, False)
+        assert reg.heartbeat(row["id"], "intruder", 5, Report(0.3), now=4.0) == (False, False)
         got = reg.get(row["id"])
         assert got["lease_expires_at"] == 9.0 and got["sim_time"] == 0.3
         assert reg.reap(now=8.0) == []
@@ -103,7 +103,7 @@ class RegistryContract:
         assert reg.cancel(a["id"])["status"] == "cancelled"
         reg.claim("w", 5, now=0.0)
         assert reg.cancel(b["id"])["status"] == "running"
-        assert reg.heartbeat(b["id"], "w", 5, 0.1, None, None, now=1.0) == (True, True)
+        assert reg.heartbeat(b["id"], "w", 5, Report(0.1), now=1.0) == (True, True)
         assert reg.finish(b["id"], "w", JobStatus.cancelled)
         again = reg.resume(b["id"], duration=2.0)
         assert again["status"] == "queued" and again["duration"] == 2.0 and again["attempts"] == 0

@@ -14,7 +14,7 @@ from snoflo.storage.results import RESULTS_NAME
 from snoflo.storage.summary import load_summary
 
 from ...jobs import RESUMABLE, JobStatus, config_from_row
-from ...registry import QueueFull
+from ...registry import QueueFull, Submission
 from ..bodies import RunConfigBody
 from ..convert import admit, queue_full, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
@@ -48,9 +48,7 @@ def submit_run(
     cost = admit(config, settings)
     try:
         row, created = registry.submit(
-            canonical_json(config),
-            config.content_hash(),
-            config.run.duration,
+            Submission(canonical_json(config), config.content_hash(), config.run.duration),
             settings.max_attempts,
             force,
             max_queued=settings.max_queued,

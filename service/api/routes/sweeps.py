@@ -10,7 +10,7 @@ from fastapi.responses import PlainTextResponse
 from snoflo.solver.config import canonical_json
 from snoflo.solver.summary import to_json
 
-from ...registry import QueueFull
+from ...registry import QueueFull, Submission
 from ...sweeps import expand, table_rows, to_csv, to_markdown, with_summaries
 from ...thesis import beside, matching_table
 from ..bodies import SweepBody
@@ -54,7 +54,7 @@ def submit_sweep(body: SweepBody, registry: RegistryDep, settings: SettingsDep) 
     admit_cost(cost, settings, ["vary"])
     try:
         submitted = registry.submit_many(
-            [(canonical_json(c), c.content_hash(), c.run.duration) for _, c in combos],
+            [Submission(canonical_json(c), c.content_hash(), c.run.duration) for _, c in combos],
             settings.max_attempts,
             body.force,
             max_queued=settings.max_queued,
