@@ -71,7 +71,7 @@ def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t
     pair_i, pair_j = all_pairs(len(pos), _CELL_WIDTH)
     top = rec.record(rec.TOP)
     top["y"] = 10.0 * d
-    return prm, new_state(pos, vel, pair_i, pair_j, len(pair_i), top, 1)
+    return prm, new_state(pos, vel, (pair_i, pair_j, len(pair_i)), top, 1)
 
 
 @kernel

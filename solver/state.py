@@ -101,14 +101,14 @@ def all_pairs(n_free: int, n_wall: int) -> tuple[np.ndarray, np.ndarray]:
 def new_state(
     pos: np.ndarray,
     vel: np.ndarray,
-    pair_i: np.ndarray,
-    pair_j: np.ndarray,
-    n_pairs: int,
+    pairs: tuple[np.ndarray, np.ndarray, int],
     top: np.ndarray,
     n_bins: int,
 ) -> SolverState:
-    """A state with these bodies and pair list (capacity len(pair_i), n_pairs of it live),
-    before any force evaluation: no contact history, zero counters and sums."""
+    """A state with these bodies and pair list `pairs` = (pair_i, pair_j, n_pairs): the
+    capacity len(pair_i), n_pairs of it live; before any force evaluation: no contact
+    history, zero counters and sums."""
+    pair_i, pair_j, n_pairs = pairs
     counters = rec.record(rec.COUNTERS)
     counters["n_pairs"] = n_pairs
     return SolverState(
@@ -189,7 +189,7 @@ def initial_state(config: RunConfig) -> SolverState:
         top["y"] = config.scene.rows * spacing + 0.5 * (spacing + d) - 0.05 * d
     top["y_ref"] = np.nan  # forces a list build at the first step
     top["ay"] = -config.drive.gravity
-    state = new_state(pos, vel, pair_i, pair_j, n_pairs, top, config.profile_bins)
+    state = new_state(pos, vel, (pair_i, pair_j, n_pairs), top, config.profile_bins)
     if config.scene.polydispersity > 0.0:
         state = state._replace(radius=initial_radii(config))
     if config.rheology:

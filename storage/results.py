@@ -82,16 +82,10 @@ def _write_rows(f: h5py.File, start: int, rows: list[dict], profiles: list[dict]
 
 
 def _create(
-    path: Path,
-    meta: dict,
-    datasets: tuple[tuple[str, ...], tuple[str, ...]],
-    capacity: int,
-    y_d: np.ndarray,
-    rows: list[dict],
-    profiles: list[dict],
+    path: Path, meta: dict, capacity: int, y_d: np.ndarray, rows: list[dict], profiles: list[dict]
 ) -> None:
-    """A results file of `meta`'s run holding `rows`; `datasets` is _columns(meta)."""
-    columns, profile_list = datasets
+    """A results file of `meta`'s run holding `rows`."""
+    columns, profile_list = _columns(meta)
     with h5py.File(path, "w") as f:
         _set_meta(f, meta)
         f.attrs["layout"] = LAYOUT
@@ -135,7 +129,7 @@ class ResultsFile:
         datasets = _columns(meta)
         if not self._reusable(meta, datasets[0]):
             with atomic_path(self.path) as tmp:
-                _create(tmp, meta, datasets, capacity, y_d, rows, profiles)
+                _create(tmp, meta, capacity, y_d, rows, profiles)
             return
         with h5py.File(self.path, "r+", locking=False) as f:
             held = int(f.attrs["committed_intervals"])

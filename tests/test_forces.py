@@ -34,7 +34,7 @@ def top_record(y, x=0.0):
 
 def evaluate(pos, top, pi, pj, hist, prm):
     """Forces (N, 2) [N] and the records.EVAL report of one evaluation, as the loop calls it."""
-    st = new_state(pos, np.zeros_like(pos), pi, pj, len(pi), top, 1)._replace(pair_hist=hist)
+    st = new_state(pos, np.zeros_like(pos), (pi, pj, len(pi)), top, 1)._replace(pair_hist=hist)
     ws = make_workspace(len(pos), prm, len(pi))
     _evaluate_once(st, prm, ws)
     return ws.frc, ws.ev[0]

@@ -59,21 +59,33 @@ def assert_same_run(a, b, added=(), computed_by=None):
     all of this version)."""
     ra, rb = read_results(a), read_results(b)
     assert ra["meta"]["status"] == rb["meta"]["status"] == "completed"
-    assert len(ra["intervals"]) == len(rb["intervals"])
+    _same_rows(ra["intervals"], rb["intervals"], added, computed_by)
+    for name in ra["profiles"]:
+        np.testing.assert_array_equal(ra["profiles"][name], rb["profiles"][name])
+    _same_state(final_state(a), final_state(b))
+    if (a / "trajectory.h5").exists():
+        with h5py.File(a / "trajectory.h5") as fa, h5py.File(b / "trajectory.h5") as fb:
+            pa = fa["particles/disks/position/value"][()]
+            assert pa.shape[0] == fa["snoflo/committed_frames"][0] > 1
+            np.testing.assert_array_equal(pa, fb["particles/disks/position/value"][()])
+
+
+def _same_rows(rows_a, rows_b, added, computed_by):
+    assert len(rows_a) == len(rows_b)
     if computed_by is not None:
-        assert [row["kernel_version"] for row in ra["intervals"]] == computed_by
-        assert {row["kernel_version"] for row in rb["intervals"]} == {KERNEL_VERSION}
-    for x, y in zip(ra["intervals"], rb["intervals"], strict=True):
+        assert [row["kernel_version"] for row in rows_a] == computed_by
+        assert {row["kernel_version"] for row in rows_b} == {KERNEL_VERSION}
+    for x, y in zip(rows_a, rows_b, strict=True):
         assert x.keys() == y.keys()
         for key in x:  # bit for bit; an undefined value (NaN) in both counts as equal
             if (key in added and np.isnan(x[key])) or (key == "kernel_version" and computed_by):
                 continue
             assert np.array_equal(x[key], y[key], equal_nan=True), key
     for key in added:  # the last interval was computed by this version
-        assert np.array_equal(ra["intervals"][-1][key], rb["intervals"][-1][key], equal_nan=True)
-    for name in ra["profiles"]:
-        np.testing.assert_array_equal(ra["profiles"][name], rb["profiles"][name])
-    sa, sb = final_state(a), final_state(b)
+        assert np.array_equal(rows_a[-1][key], rows_b[-1][key], equal_nan=True)
+
+
+def _same_state(sa, sb):
     live = int(sa.counters[0]["n_pairs"])  # a list's spare capacity is no part of the run
     for name, x in sa._asdict().items():
         y = getattr(sb, name)
@@ -83,11 +95,6 @@ def assert_same_run(a, b, added=(), computed_by=None):
             assert y is not None and x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
         else:
             np.testing.assert_array_equal(x, y, err_msg=name)
-    if (a / "trajectory.h5").exists():
-        with h5py.File(a / "trajectory.h5") as fa, h5py.File(b / "trajectory.h5") as fb:
-            pa = fa["particles/disks/position/value"][()]
-            assert pa.shape[0] == fa["snoflo/committed_frames"][0] > 1
-            np.testing.assert_array_equal(pa, fb["particles/disks/position/value"][()])
 
 
 @pytest.fixture(scope="module")

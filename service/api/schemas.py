@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from snoflo.solver.config import RunConfig
 
@@ -135,3 +137,37 @@ class StatusesPublic(BaseModel):
     statuses: list[str] = Field(description="a run's statuses, in the order of its life")
     resumable: list[str] = Field(description="statuses from which a run can be resumed")
     cancellable: list[str] = Field(description="statuses in which a run can be cancelled")
+
+
+class PictureQuery(BaseModel):
+    """How a picture of a snapshot is drawn: colouring, force chains, a crop in x."""
+
+    model_config = ConfigDict(allow_inf_nan=False)
+
+    color: Literal["speed", "height", "none"] = "speed"
+    forces: bool = Field(False, description="draw the force chains")
+    x0: float | None = Field(None, ge=-1e6, le=1e6, description="crop: left edge [d] (with x1)")
+    x1: float | None = Field(None, ge=-1e6, le=1e6, description="crop: right edge [d]")
+
+    @model_validator(mode="after")
+    def _crop(self) -> PictureQuery:
+        if (self.x0 is None) != (self.x1 is None) or (
+            self.x0 is not None and self.x1 is not None and not self.x0 < self.x1
+        ):
+            raise ValueError("a crop needs both x0 < x1 [d]")
+        return self
+
+    @property
+    def window(self) -> tuple[float, float] | None:
+        """The crop (x0, x1) [d], or None for the whole cell."""
+        return None if self.x0 is None or self.x1 is None else (self.x0, self.x1)
+
+
+class FilmQuery(BaseModel):
+    """How a film of the snapshots is made."""
+
+    model_config = ConfigDict(allow_inf_nan=False)
+
+    color: Literal["speed", "height", "none"] = "speed"
+    every: int = Field(1, ge=1, le=10**6, description="every K-th snapshot")
+    fps: int = Field(10, ge=1, le=50, description="frames per second")

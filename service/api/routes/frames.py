@@ -10,7 +10,7 @@ no thread, so /health and the JSON routes never wait behind pictures.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated
 
 from fastapi import APIRouter, HTTPException, Query, Request, status
 from fastapi import Path as PathParam
@@ -34,14 +34,13 @@ from ...render import (
 from ...render_pool import Busy, RenderFailed, RenderPool
 from ..deps import RegistryDep, RunId, SettingsDep
 from ..errors import unprocessable
-from ..schemas import FramePublic, FramesPublic
+from ..schemas import FilmQuery, FramePublic, FramesPublic, PictureQuery
 
 router = APIRouter(prefix="/runs", tags=["pictures"])
 
 #: the most frames one film may hold (a GIF of more is too large to serve)
 MAX_FILM_FRAMES = 500
 MEDIA = {"png": "image/png", "svg": "image/svg+xml", "gif": "image/gif"}
-Colour = Literal["speed", "height", "none"]
 
 
 def _run_dir(registry, run_id: str) -> Path:
@@ -125,19 +124,14 @@ async def get_frame(
     run_id: RunId,
     registry: RegistryDep,
     settings: SettingsDep,
+    query: Annotated[PictureQuery, Query()],
     name: str = PathParam(
         pattern=r"^(\d{1,9}|latest)\.(png|svg)$",
         description="K.png, K.svg, latest.png or latest.svg",
     ),  # fmt: skip
-    color: Colour = "speed",
-    forces: bool = Query(False, description="draw the force chains"),
-    x0: float | None = Query(None, ge=-1e6, le=1e6, description="crop: left edge [d] (with x1)"),
-    x1: float | None = Query(None, ge=-1e6, le=1e6, description="crop: right edge [d]"),
 ) -> FileResponse:
     """Snapshot K (or the newest) as a picture of the field, optionally cropped in x."""
-    if (x0 is None) != (x1 is None) or (x0 is not None and x1 is not None and not x0 < x1):
-        raise unprocessable(["query", "x0"], "a crop needs both x0 < x1 [d]")
-    window = (x0, x1) if x0 is not None and x1 is not None else None
+    window, color, forces = query.window, query.color, query.forces
     stem, fmt = name.split(".")
     run_dir, shots = await _inspect(registry, run_id, -1 if stem == "latest" else int(stem))
     k = shots.count - 1 if stem == "latest" else int(stem)
@@ -151,7 +145,7 @@ async def get_frame(
                            settings.max_picture_pixels)  # fmt: skip
     if refused:
         raise unprocessable(["query", "x1"] if window else ["path", "name"], refused)
-    crop = f"-x{x0!r}-{x1!r}" if window else ""  # exact: crops that differ never share a file
+    crop = f"-x{window[0]!r}-{window[1]!r}" if window else ""  # exact: crops never share a file
     picture = f"frame-{k:05d}-{color}{'-forces' if forces else ''}{crop}.{fmt}"
     path = PictureCache.path(run_dir, picture)
     await _cached(request, path, "frame", run_dir=str(run_dir), index=k,
@@ -166,12 +160,11 @@ async def get_film(
     run_id: RunId,
     registry: RegistryDep,
     settings: SettingsDep,
-    color: Colour = "speed",
-    every: int = Query(1, ge=1, le=10**6, description="every K-th snapshot"),
-    fps: int = Query(10, ge=1, le=50, description="frames per second"),
+    query: Annotated[FilmQuery, Query()],
 ) -> FileResponse:
     """A GIF of the snapshots taken so far (of a running run: its newest film replaces the
     one before)."""
+    color, every, fps = query.color, query.every, query.fps
     run_dir, shots = await _inspect(registry, run_id)
     if shots.count == 0:
         raise HTTPException(status.HTTP_409_CONFLICT,
