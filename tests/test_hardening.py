@@ -395,3 +395,20 @@ def test_a_host_not_allowed_is_400(settings):
         assert c.get("/health").status_code == 200
     with TestClient(create_app(named), base_url="http://localhost") as c:
         assert c.get("/health").status_code == 400
+
+
+def test_a_sweep_beyond_the_cap_or_of_nothing_is_422_at_vary(settings):
+    capped = settings.model_copy(update={"max_sweep_runs": 4})
+    with TestClient(create_app(capped), base_url="http://localhost") as c:
+        body = {"base": SHORT, "vary": {"drive.overburden": [1e3, 2e3, 3e3], "run.seed": [1, 2]}}
+        r = c.post("/sweeps", json=body)
+        assert r.status_code == 422
+        err = r.json()["detail"][0]
+        assert err["loc"] == ["body", "vary"] and err["type"] == "value_error.limit"
+        assert err["msg"] == "6 combinations exceed the cap of 4"
+        for vary in ({}, {"drive.overburden": []}):
+            err = c.post("/sweeps", json={"base": SHORT, "vary": vary}).json()["detail"][0]
+            assert err["loc"] == ["body", "vary"]
+            assert err["msg"] == "vary needs at least one field with values"
+        body["vary"] = {"drive.overburden": [1e3, 2e3]}
+        assert c.post("/sweeps", json=body).status_code == 201

@@ -18,15 +18,17 @@ from pydantic import BaseModel, PlainValidator, ValidationError
 
 from snoflo.solver.config import RunConfig
 
+from .deps import SettingsDep
 from .schemas import SweepCreate
 
 M = TypeVar("M", bound=BaseModel)
 
 
-def validated(model: type[M], raw: Any) -> M:
-    """`raw` as a `model`, or RequestValidationError located in the body."""
+def validated(model: type[M], raw: Any, context: dict | None = None) -> M:
+    """`raw` as a `model` (validated with `context`), or RequestValidationError located in
+    the body."""
     try:
-        return model.model_validate(raw, from_attributes=True)
+        return model.model_validate(raw, from_attributes=True, context=context)
     except ValidationError as err:
         errors = [{**e, "loc": ("body", *e["loc"])} for e in err.errors()]
         raise RequestValidationError(errors, body=raw) from None
@@ -42,9 +44,12 @@ def run_config_body(config: Annotated[Any, _unvalidated(RunConfig), Body()]) -> 
     return validated(RunConfig, config)
 
 
-def sweep_body(body: Annotated[Any, _unvalidated(SweepCreate), Body()]) -> SweepCreate:
-    """The request's SweepCreate (its base a RunConfig), validated off the event loop."""
-    return validated(SweepCreate, body)
+def sweep_body(
+    body: Annotated[Any, _unvalidated(SweepCreate), Body()], settings: SettingsDep
+) -> SweepCreate:
+    """The request's SweepCreate (its base a RunConfig, its combinations within the
+    service's cap), validated off the event loop."""
+    return validated(SweepCreate, body, {"max_sweep_runs": settings.max_sweep_runs})
 
 
 RunConfigBody = Annotated[RunConfig, Depends(run_config_body)]

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from snoflo.solver.config import RunConfig
 
@@ -58,6 +60,9 @@ class ResumeRequest(BaseModel):
 
 
 class SweepCreate(BaseModel):
+    """A sweep: one run per combination of the varied values over `base`. Validated with
+    the context {"max_sweep_runs": N}, the combinations are capped at N."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     base: RunConfig = Field(default_factory=RunConfig)
     vary: dict[str, list[float | int | str | bool]] = Field(
@@ -65,6 +70,22 @@ class SweepCreate(BaseModel):
         "e.g. {'drive.overburden': [2000, 40000]}"
     )
     force: bool = Field(False, description="recompute runs whose config is already known")
+
+    @field_validator("vary")
+    @classmethod
+    def _combinations(cls, vary: dict[str, list], info: ValidationInfo) -> dict[str, list]:
+        n = math.prod(len(values) for values in vary.values())
+        if not vary or n == 0:
+            raise PydanticCustomError("value_error", "vary needs at least one field with values")
+        cap = (info.context or {}).get("max_sweep_runs")
+        if cap is not None and n > cap:
+            raise PydanticCustomError(
+                "value_error.limit",
+                "{n} combinations exceed the cap of {cap}",
+                {"n": n, "cap": cap},
+            )
+        return vary
+
 
 
 class SweepCreated(BaseModel):

@@ -34,17 +34,6 @@ def _sweep(registry, sweep_id: str):
 )
 def submit_sweep(body: SweepBody, registry: RegistryDep, settings: SettingsDep) -> SweepCreated:
     """Expand `vary` over `base` and queue one run per combination."""
-    n = 1
-    for values in body.vary.values():
-        n *= len(values)
-    if not body.vary or n == 0:
-        raise unprocessable(["body", "vary"], "vary needs at least one field with values")
-    if n > settings.max_sweep_runs:
-        raise unprocessable(
-            ["body", "vary"],
-            f"{n} combinations exceed the cap of {settings.max_sweep_runs}",
-            "value_error.limit",
-        )
     try:
         combos = expand(body.base, body.vary)
     except ValueError as err:
