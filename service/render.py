@@ -21,7 +21,8 @@ from typing import NamedTuple
 import h5py
 import numpy as np
 
-from snoflo.storage.trajectory import NM_PER_M, TRAJECTORY_NAME, walls_of_layout_1
+from snoflo.storage.migrate import walls_of_layout_1
+from snoflo.storage.trajectory import NM_PER_M, TRAJECTORY_NAME
 
 COLOURINGS = ("speed", "height", "none")
 FLOOR_COLOUR, BLOCK_COLOUR, DISK_COLOUR = "#555555", "#8b1a1a", "#c8a165"

@@ -4,7 +4,7 @@ A record that changes in the time loop (the top block, the clock, the counters, 
 sums) is a one-element structured array, so a kernel updates it in place by name:
 ``top = state.top[0]; top.y += dy``. Per-pair and per-bin records are arrays of them. The
 float records keep the slot order of the plain vectors that checkpoints of format 1 stored,
-so those read back as views (see `solver.state.state_from_arrays`).
+so those read back as views (see `storage.migrate.state_of_any_format`).
 """
 
 import numpy as np

@@ -224,30 +224,9 @@ def _upgraded(old: np.ndarray, dtype: np.dtype) -> np.ndarray:
     return new
 
 
-def _from_columns(columns: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Records of `dtype` from a plain array whose last axis holds the fields in order (the
-    fields added since it was written are zero)."""
-    out = np.zeros(columns.shape[:-1], dtype=dtype)
-    for k, name in enumerate((dtype.names or ())[: columns.shape[-1]]):
-        out[name] = columns[..., k]
-    return out
-
-
 def state_from_arrays(arrays: dict[str, np.ndarray]) -> SolverState:
-    """The state from a checkpoint's arrays, of this format or of format 1 (0.1.x).
-
-    Format 1 stored the records as plain vectors in the field order of solver.records and
-    the list's live length as its own (1,) array `n_pairs`.
-    """
-    if arrays["top"].dtype.names is not None:
-        present = {name: arrays[name] for name in SolverState._fields if name in arrays}
-        present["sums"] = _upgraded(present["sums"], rec.SUMS)
-        return SolverState(**present)
-    old = dict(arrays)
-    counters = np.append(old.pop("counters"), old.pop("n_pairs"))
-    old["counters"] = _from_columns(counters.reshape(1, -1), rec.COUNTERS)
-    for name, dtype in (("top", rec.TOP), ("clock", rec.CLOCK), ("sums", rec.SUMS)):
-        old[name] = _from_columns(old[name].reshape(1, -1), dtype)
-    old["pair_hist"] = _from_columns(old["pair_hist"], rec.HIST)
-    old["profile"] = _from_columns(old["profile"], rec.PROFILE)
-    return SolverState(**old)
+    """The state from a checkpoint's arrays of this format (storage.migrate converts those
+    of 0.1.x); sums records of an older version gain the fields added since, zero."""
+    present = {name: arrays[name] for name in SolverState._fields if name in arrays}
+    present["sums"] = _upgraded(present["sums"], rec.SUMS)
+    return SolverState(**present)

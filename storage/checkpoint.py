@@ -33,9 +33,10 @@ import numpy as np
 
 from snoflo.solver.outputs import UNRECORDED_KERNEL_VERSION
 from snoflo.solver.run import RunRecord
-from snoflo.solver.state import SolverState, state_from_arrays
+from snoflo.solver.state import SolverState
 
 from .atomic import atomic_path
+from .migrate import state_of_any_format
 from .results import RESULTS_NAME, read_results
 
 FORMAT = "snoflo-checkpoint-3"
@@ -192,7 +193,7 @@ def _read(path: Path, results: _Results) -> Checkpoint:
         start_energy=tuple(rec["start_energy"]),
         handover=rec.get("handover"),
     )
-    return Checkpoint(path, int(attrs["seq"]), state_from_arrays(arrays), record, attrs)
+    return Checkpoint(path, int(attrs["seq"]), state_of_any_format(arrays), record, attrs)
 
 
 def load_latest(run_dir: Path) -> Checkpoint | None:

@@ -100,14 +100,6 @@ def wall_positions(n_wall: int, d: float, period: float, x_floor: float,
     return np.vstack([floor, row])
 
 
-def walls_of_layout_1(n_wall: int, d: float, period: float, y_top: float) -> np.ndarray:
-    """The wall rows (2W, 2) of a 0.1.x frame, which stored no block shift: the floor
-    exact, the top row's x NaN (units of the arguments)."""
-    walls = wall_positions(n_wall, d, period, 0.0, (0.0, y_top))
-    walls[n_wall:, 0] = np.nan
-    return walls
-
-
 def chunk_frames(shape: tuple) -> int:
     """Frames per chunk of an element whose value per frame has `shape` (float64): at most
     256, at most 1 MiB a chunk. Chunks are allocated whole."""
@@ -169,27 +161,6 @@ def _create(path: Path, layout: Layout) -> None:
         contacts["force"].attrs["unit"] = "N"
 
 
-def _frames_of_layout_1(src, frames: int, n_wall: int) -> dict[str, np.ndarray]:
-    """The first `frames` frames of a 0.1.x file (m, free disks only) in this layout."""
-    edges = src["particles/disks/box/edges/value"][:frames] * NM_PER_M
-    period, y_top, d = edges[:, 0], edges[:, 1], edges[:, 2]
-    walls = np.full((frames, 2 * n_wall, 3), np.nan)
-    for k in range(frames):
-        walls[k, :, :2] = walls_of_layout_1(n_wall, d[k], period[k], y_top[k])
-    walls[:, :, 2] = 0.0
-    wall_vel = np.full((frames, 2 * n_wall, 3), np.nan)
-    wall_vel[:, :n_wall] = 0.0
-    return {
-        "particles/disks/box/edges": edges,
-        "particles/disks/position": src["particles/disks/position/value"][:frames] * NM_PER_M,
-        "particles/disks/velocity": src["particles/disks/velocity/value"][:frames],
-        "particles/walls/position": walls,
-        "particles/walls/velocity": wall_vel,
-        "observables/top_y": src["observables/top_y/value"][:frames] * NM_PER_M,
-        "observables/top_x": np.full(frames, np.nan),
-    }
-
-
 def _copy_contacts(src, dst, frames: int) -> None:
     """The contacts of the first `frames` frames; a file without them (0.1.x) gives frames
     with no known contacts, and from_frame says where they start."""
@@ -214,6 +185,8 @@ def _rebuild(path: Path, layout: Layout, frames: int) -> None:
     A writer killed in SWMR mode leaves the file flagged as open; SWMR readers still read it,
     so the committed frames are copied into a fresh file that replaces it atomically.
     """
+    from . import migrate  # which reads layout 1 with this module's helpers
+
     with atomic_path(path) as tmp:
         _create(tmp, layout)
         n_wall = layout.n_wall
@@ -224,7 +197,7 @@ def _rebuild(path: Path, layout: Layout, frames: int) -> None:
                     f"{path} has {available} committed frames, the checkpoint expects {frames}"
                 )
             old = src["snoflo"].attrs.get("layout", 1) == 1
-            values = _frames_of_layout_1(src, frames, n_wall) if old else {}
+            values = migrate.frames_of_layout_1(src, frames, n_wall) if old else {}
             clock = src["particles/disks/position"]
             for group, _ in ELEMENTS:
                 for name in ("step", "time", "value"):

@@ -343,7 +343,7 @@ def test_a_bug_in_reading_a_checkpoint_is_raised_not_taken_for_damage(reference,
     def broken(arrays):
         raise TypeError("a bug")
 
-    monkeypatch.setattr(ckpt_module, "state_from_arrays", broken)
+    monkeypatch.setattr(ckpt_module, "state_of_any_format", broken)
     with pytest.raises(TypeError, match="a bug"):
         load_latest(reference)
 

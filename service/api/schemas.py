@@ -87,7 +87,6 @@ class SweepCreate(BaseModel):
         return vary
 
 
-
 class SweepCreated(BaseModel):
     id: str
     runs: list[str]
