@@ -19,7 +19,8 @@ from pathlib import Path
 
 from snoflo.service.client import Client
 from snoflo.service.demo import sweep_request
-from snoflo.service.server import Service, configure, free_port
+from snoflo.service.server import Service, free_port
+from snoflo.service.settings import Settings
 from snoflo.service.thesis import thesis_table
 
 
@@ -105,8 +106,8 @@ def main() -> None:
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    configure(data_dir=Path(tempfile.mkdtemp(prefix="snoflo-shots-")), workers=2)
-    service = Service(port=free_port(), workers=2)
+    settings = Settings(data_dir=Path(tempfile.mkdtemp(prefix="snoflo-shots-")), workers=2)
+    service = Service(settings, port=free_port())
     service.start()
     try:
         ids = submit_scenes(Client(service.url))

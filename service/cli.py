@@ -146,35 +146,33 @@ def _collision_options(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_serve(args) -> int:
-    import json
 
-    from .server import Service, configure
-    from .settings import Settings
+    from .server import Service
 
-    hosts = [*Settings().allowed_hosts, *args.allowed_host]
+    settings = _settings(data_dir=args.data, workers=args.workers, executor=args.executor,
+                         scheduler=args.scheduler)  # fmt: skip
+    hosts = [*settings.allowed_hosts, *args.allowed_host]
     if args.host not in ("0.0.0.0", "::", "") and args.host not in hosts:  # noqa: S104
         hosts.append(args.host)  # the name it was bound to
-    configure(
-        data_dir=args.data,
-        workers=args.workers,
-        executor=args.executor,
-        scheduler=args.scheduler,
-        allowed_hosts=json.dumps(hosts),
-    )
-    Service(args.host, args.port, args.workers).serve_forever()
+    settings = settings.model_copy(update={"allowed_hosts": hosts})
+    Service(settings, args.host, args.port).serve_forever()
     return 0
+
+
+def _settings(**given):
+    """The service's settings: the environment's, with the options given on the command line."""
+    from .settings import Settings
+
+    return Settings(**{k: v for k, v in given.items() if v is not None})
 
 
 def _cmd_worker(args) -> int:
     import signal
     import threading
 
-    from .server import configure
-    from .settings import get_settings
     from .supervisor import WorkerPool
 
-    configure(data_dir=args.data, workers=args.workers)
-    pool = WorkerPool(get_settings().data_dir, args.workers or get_settings().workers)
+    pool = WorkerPool(_settings(data_dir=args.data, workers=args.workers))
     done = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: done.set())

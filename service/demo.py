@@ -115,13 +115,16 @@ def plot(rows: list[dict], thesis: list[dict], out: Path, mode: str) -> list[Pat
 
 
 def run_demo(out: Path, data: Path | None, workers: int | None, duration: float, mode: str) -> int:
-    from .server import Service, configure, free_port
+    from .server import Service, free_port
+    from .settings import Settings
 
     out.mkdir(parents=True, exist_ok=True)
     data = data or Path(tempfile.mkdtemp(prefix="snoflo-demo-"))
-    configure(data_dir=data)
+    settings = Settings(data_dir=data)
+    if workers:
+        settings = settings.model_copy(update={"workers": workers})
     thesis = thesis_table("thesis-table1")
-    service = Service(port=free_port(), workers=workers)
+    service = Service(settings, port=free_port())
     print(f"service on {service.url}, data in {data}", file=sys.stderr)
     started = time.perf_counter()
     service.start()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import signal
 import socket
 import threading
@@ -12,19 +11,11 @@ from pathlib import Path
 
 import uvicorn
 
-from .settings import get_settings
+from .settings import Settings
 from .supervisor import WorkerPool
 
 #: how long a stopping server waits for the requests in flight [s]
 GRACEFUL_STOP_SECONDS = 3
-
-
-def configure(**overrides) -> None:
-    """Put CLI options into the environment that Settings reads (workers inherit it)."""
-    for key, value in overrides.items():
-        if value is not None:
-            os.environ[f"SNOFLO_{key.upper()}"] = str(value)
-    get_settings.cache_clear()
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -36,8 +27,7 @@ def free_port(host: str = "127.0.0.1") -> int:
 class Service:
     """API server plus worker pool; `start()` in the background or `serve_forever()`."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8000, workers: int | None = None):
-        settings = get_settings()
+    def __init__(self, settings: Settings, host: str = "127.0.0.1", port: int = 8000):
         self.host, self.port = host, port
         if settings.executor == "dask":
             if not settings.scheduler:
@@ -50,13 +40,13 @@ class Service:
                 Path(settings.data_dir), settings.scheduler, settings
             )
         else:
-            self.pool = WorkerPool(Path(settings.data_dir), workers or settings.workers)
+            self.pool = WorkerPool(settings)
         from .api.main import create_app
         from .connections import with_header_deadline
 
         self.server = uvicorn.Server(
             uvicorn.Config(
-                create_app(),
+                create_app(settings),
                 host=host,
                 port=port,
                 log_level="warning",

@@ -117,6 +117,17 @@ class Settings(BaseSettings):
         return value
 
 
+def settings_env(settings: Settings) -> dict[str, str]:
+    """The SNOFLO_* environment that gives a process (a worker) these settings."""
+    env = {}
+    for name, value in settings.model_dump(mode="json").items():
+        if value is None:
+            continue
+        text = json.dumps(value) if isinstance(value, (list, dict, bool)) else str(value)
+        env[f"SNOFLO_{name.upper()}"] = text
+    return env
+
+
 @lru_cache
 def get_settings() -> Settings:
     """The process's settings (tests override this dependency)."""

@@ -17,15 +17,18 @@ import time
 from pathlib import Path
 
 from .registry import Registry
+from .settings import Settings, settings_env
 from .worker import PARENT_ENV
 
 log = logging.getLogger("snoflo.supervisor")
 
 
-def worker_env(n_workers: int) -> dict:
-    """Environment of a worker: Numba threads so that workers x threads <= cores, and the
-    supervisor's pid, which the worker must not outlive."""
+def worker_env(n_workers: int, settings: Settings | None = None) -> dict:
+    """Environment of a worker: the service's settings, Numba threads so that workers x
+    threads <= cores, and the supervisor's pid, which the worker must not outlive."""
     env = dict(os.environ)
+    if settings is not None:
+        env.update(settings_env(settings))
     env["NUMBA_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // max(1, n_workers)))
     env[PARENT_ENV] = str(os.getpid())
     return env
@@ -76,9 +79,12 @@ def forget_dead_local_workers(registry: Registry) -> int:
 class WorkerPool:
     """N worker processes on one data directory, restarted when they die."""
 
-    def __init__(self, data_dir: Path, n_workers: int, check_seconds: float = 0.5):
-        self.data_dir = Path(data_dir)
-        self.n = n_workers
+    def __init__(
+        self, settings: Settings, n_workers: int | None = None, check_seconds: float = 0.5
+    ):
+        self.settings = settings
+        self.data_dir = Path(settings.data_dir)
+        self.n = n_workers or settings.workers
         self.check_seconds = check_seconds
         self.procs: list[subprocess.Popen] = []
         self.restarts = 0
@@ -88,7 +94,7 @@ class WorkerPool:
     def _spawn(self) -> subprocess.Popen:
         return subprocess.Popen(
             [sys.executable, "-m", "snoflo.service.worker", str(self.data_dir)],
-            env=worker_env(self.n),
+            env=worker_env(self.n, self.settings),
         )
 
     def start(self) -> None:

@@ -1,6 +1,7 @@
 """Config validation: defaults are the thesis, bad input names its field and bound."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -129,3 +130,19 @@ def test_hashes_are_computed_once_and_copies_are_validated():
     assert longer.trajectory_hash() == config.trajectory_hash()
     with pytest.raises(ValidationError):
         config.model_copy(update={"run": {**config.run.model_dump(), "interval": 3.0}})
+
+
+def test_settings_travel_to_a_worker_through_its_environment(monkeypatch, tmp_path):
+    """What `snoflo serve` was given reaches the worker processes: the environment built
+    from the settings reads back as the same settings."""
+    from snoflo.service.settings import Settings, settings_env
+
+    given = Settings(data_dir=tmp_path, workers=3, token="s3cret", allowed_hosts=["a.org"],
+                     api_docs=True, max_film_pixels=2.5e8)  # fmt: skip
+    env = settings_env(given)
+    assert "SNOFLO_SCHEDULER" not in env  # None is left to the default
+    for key in [k for k in os.environ if k.startswith("SNOFLO_")]:
+        monkeypatch.delenv(key)
+    for key, value in env.items():
+        monkeypatch.setenv(key, value)
+    assert Settings() == given
