@@ -18,7 +18,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
-from .jobs import JobStatus
+from .jobs import RESUMABLE, JobStatus
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -67,6 +67,15 @@ CREATE TABLE IF NOT EXISTS workers (
     run_id TEXT
 );
 """
+
+
+#: the statuses as SQL literals, from JobStatus (the one list of them)
+QUEUED, RUNNING, COMPLETED, FAILED, CANCELLED = (
+    f"'{s.value}'"
+    for s in (JobStatus.queued, JobStatus.running, JobStatus.completed, JobStatus.failed,
+              JobStatus.cancelled)
+)  # fmt: skip
+RESUMABLE_SQL = "(" + ", ".join(f"'{s.value}'" for s in JobStatus if s in RESUMABLE) + ")"
 
 
 class Submission(NamedTuple):
@@ -203,7 +212,7 @@ class Registry:
         """QueueFull if `adding` more queued runs would pass `max_queued` (inside a transaction)."""
         if max_queued is None or not adding:
             return
-        queued = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'queued'").fetchone()[0]
+        queued = db.execute(f"SELECT COUNT(*) FROM runs WHERE status = {QUEUED}").fetchone()[0]
         if queued + adding > max_queued:
             raise QueueFull(queued, adding, max_queued)
 
@@ -249,9 +258,9 @@ class Registry:
         now = time.time() if now is None else now
         with self._transaction() as db:
             row = db.execute(
-                "UPDATE runs SET status = 'running', lease_owner = ?, lease_expires_at = ?, "
+                f"UPDATE runs SET status = {RUNNING}, lease_owner = ?, lease_expires_at = ?, "
                 "attempts = attempts + 1, started_at = COALESCE(started_at, ?), updated_at = ? "
-                "WHERE id = (SELECT id FROM runs WHERE status = 'queued' "
+                f"WHERE id = (SELECT id FROM runs WHERE status = {QUEUED} "
                 "ORDER BY created_at, rowid LIMIT 1) RETURNING *",
                 (owner, now + lease_s, now, now),
             ).fetchone()
@@ -266,7 +275,7 @@ class Registry:
         with self._transaction() as db:
             row = db.execute(
                 "UPDATE runs SET lease_expires_at = ?, sim_time = ?, steps_per_s = ?, eta_s = ?, "
-                "updated_at = ? WHERE id = ? AND lease_owner = ? AND status = 'running' "
+                f"updated_at = ? WHERE id = ? AND lease_owner = ? AND status = {RUNNING} "
                 "RETURNING cancel_requested",
                 (now + lease_s, sim_time, steps_per_s, eta_s, now, run_id, owner),
             ).fetchone()
@@ -290,7 +299,7 @@ class Registry:
                 "UPDATE runs SET status = ?, error = ?, lease_owner = NULL, "
                 "lease_expires_at = NULL, "
                 "finished_at = ?, updated_at = ?, sim_time = COALESCE(?, sim_time), eta_s = NULL "
-                "WHERE id = ? AND lease_owner = ? AND status = 'running'",
+                f"WHERE id = ? AND lease_owner = ? AND status = {RUNNING}",
                 (status.value, error, now, now, sim_time, run_id, owner),
             )
         return cur.rowcount == 1
@@ -300,9 +309,9 @@ class Registry:
         now = time.time() if now is None else now
         with self._transaction() as db:
             cur = db.execute(
-                "UPDATE runs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, "
+                f"UPDATE runs SET status = {QUEUED}, lease_owner = NULL, lease_expires_at = NULL, "
                 "attempts = MAX(attempts - 1, 0), updated_at = ? "
-                "WHERE id = ? AND lease_owner = ? AND status = 'running'",
+                f"WHERE id = ? AND lease_owner = ? AND status = {RUNNING}",
                 (now, run_id, owner),
             )
         return cur.rowcount == 1
@@ -312,16 +321,16 @@ class Registry:
         now = time.time() if now is None else now
         with self._transaction() as db:
             failed = db.execute(
-                "UPDATE runs SET status = 'failed', error = 'abandoned: its worker was lost ' || "
+                f"UPDATE runs SET status = {FAILED}, error = 'abandoned: its worker was lost ' || "
                 "attempts || ' times (last ' || COALESCE(lease_owner, '?') || ')', "
                 "lease_owner = NULL, lease_expires_at = NULL, finished_at = ?, updated_at = ? "
-                "WHERE status = 'running' AND lease_expires_at < ? AND attempts >= max_attempts "
+                f"WHERE status = {RUNNING} AND lease_expires_at < ? AND attempts >= max_attempts "
                 "RETURNING id",
                 (now, now, now),
             ).fetchall()
             requeued = db.execute(
-                "UPDATE runs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, "
-                "updated_at = ? WHERE status = 'running' AND lease_expires_at < ? RETURNING id",
+                f"UPDATE runs SET status = {QUEUED}, lease_owner = NULL, lease_expires_at = NULL, "
+                f"updated_at = ? WHERE status = {RUNNING} AND lease_expires_at < ? RETURNING id",
                 (now, now),
             ).fetchall()
         return [r[0] for r in failed + requeued]
@@ -331,13 +340,13 @@ class Registry:
         now = time.time() if now is None else now
         with self._transaction() as db:
             db.execute(
-                "UPDATE runs SET status = 'cancelled', finished_at = ?, updated_at = ? "
-                "WHERE id = ? AND status = 'queued'",
+                f"UPDATE runs SET status = {CANCELLED}, finished_at = ?, updated_at = ? "
+                f"WHERE id = ? AND status = {QUEUED}",
                 (now, now, run_id),
             )
             db.execute(
                 "UPDATE runs SET cancel_requested = 1, updated_at = ? "
-                "WHERE id = ? AND status = 'running'",
+                f"WHERE id = ? AND status = {RUNNING}",
                 (now, run_id),
             )
             row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
@@ -364,15 +373,15 @@ class Registry:
                 db.execute(
                     "INSERT OR IGNORE INTO run_hashes (config_hash, run_id) "
                     "SELECT config_hash, id FROM runs WHERE id = ? AND config_hash != ? "
-                    "AND status IN ('failed', 'cancelled', 'completed')",
+                    f"AND status IN {RESUMABLE_SQL}",
                     (run_id, config_hash),
                 )
             db.execute(
-                "UPDATE runs SET status = 'queued', attempts = 0, error = NULL, "
+                f"UPDATE runs SET status = {QUEUED}, attempts = 0, error = NULL, "
                 "cancel_requested = 0, "
                 "finished_at = NULL, updated_at = ?, config = COALESCE(?, config), "
                 "config_hash = COALESCE(?, config_hash), duration = COALESCE(?, duration) "
-                "WHERE id = ? AND status IN ('failed', 'cancelled', 'completed')",
+                f"WHERE id = ? AND status IN {RESUMABLE_SQL}",
                 (now, config_json, config_hash, duration, run_id),
             )
             row = db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
@@ -472,7 +481,8 @@ class Registry:
         """End the leases of a worker known to be dead (the reaper takes its runs next)."""
         with self._transaction() as db:
             db.execute(
-                "UPDATE runs SET lease_expires_at = 0 WHERE lease_owner = ? AND status = 'running'",
+                "UPDATE runs SET lease_expires_at = 0 "
+                f"WHERE lease_owner = ? AND status = {RUNNING}",
                 (owner,),
             )
 
