@@ -199,7 +199,7 @@ def spin_kick(omega, alpha, trq, radius, lo, hi, prm, h, verlet):
 
 
 @inlined
-def spin_drift(omega, alpha, lo, hi, h):
+def spin_kick_1988(omega, alpha, lo, hi, h):
     """The 1988 update of the spins: w += alpha h (the angle itself is not needed)."""
     if has(omega):
         for k in range(lo, hi):

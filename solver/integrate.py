@@ -22,9 +22,9 @@ from .grains import (
     mass_of,
     mass_weighted,
     smooth,
-    spin_drift,
     spin_free,
     spin_kick,
+    spin_kick_1988,
 )
 from .jit import inlined, threaded_kernel, threads_only, unit
 from .neighbours import moved_far, top_far
@@ -38,21 +38,21 @@ def outside_cell(x, y, y_top):
 
 
 @inlined
-def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part, radius,
+def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list, part, radius,
                 omega, alpha, frc):  # fmt: skip
     """`_move_range`, in a copy of its own for equal smooth disks (see solver.grains.smooth)."""
     if equal_smooth(radius, omega):
-        _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part,
+        _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list, part,
                     radius[:0], omega[:0], alpha[:0], frc)  # fmt: skip
     else:
-        _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part,
+        _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list, part,
                     radius, omega, alpha, frc)  # fmt: skip
 
 
 @inlined
-def _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part, radius,
+def _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list, part, radius,
                 omega, alpha, frc):  # fmt: skip
-    """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `drift`, their velocities (and spins)
+    """Move disks lo..hi-1 by v h + a h^2 / 2 and, with `kick_1988`, their velocities (and spins)
     by a h (the 1988 update, whose accelerations `acc` [m/s^2] are first set here from the
     forces `frc` [N] and gravity; Verlet passes its a from the step before), checking each
     new position in the same pass: into the records.PART `part` go the sum of the y
@@ -70,7 +70,7 @@ def _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list
     bad = -1
     g_d = prm.g_disks
     for i in range(lo, hi):
-        if drift:  # the 1988 step: the accelerations of the forces just evaluated, here
+        if kick_1988:  # the 1988 step: the accelerations of the forces just evaluated, here
             inv_m = 1.0 / mass_of(radius, i, prm.mass, prm.d)
             acc[i, 0] = frc[i, 0] * inv_m
             acc[i, 1] = frc[i, 1] * inv_m - g_d
@@ -80,15 +80,15 @@ def _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list
         pos[i, 0] = x
         pos[i, 1] = y
         dy_sum += mass_weighted(radius, i, prm.d, dy)
-        if drift:
+        if kick_1988:
             vel[i, 0] += acc[i, 0] * h
             vel[i, 1] += acc[i, 1] * h
         if check_list:
             far |= moved_far(x, y, ref_pos, i, period, limit2)
         if bad < 0 and outside_cell(x, y, y_top):
             bad = i
-    if drift:
-        spin_drift(omega, alpha, lo, hi, h)
+    if kick_1988:
+        spin_kick_1988(omega, alpha, lo, hi, h)
     part.dy = dy_sum
     part.stale = 1 if far else 0
     part.bad = bad
@@ -105,7 +105,20 @@ def first_bad_disk(lo, hi, pos, y_top):
 
 @threaded_kernel
 def _move_parts(
-    pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list, part_sums, radius, omega, alpha, frc
+    pos,
+    vel,
+    acc,
+    ref_pos,
+    prm,
+    h,
+    kick_1988,
+    y_top,
+    check_list,
+    part_sums,
+    radius,
+    omega,
+    alpha,
+    frc,
 ):
     """Move the disks part by part on threads; returns (sum of y displacements [m], stale).
 
@@ -114,7 +127,7 @@ def _move_parts(
     n_parts = prm.parts
     for c in prange(n_parts):
         lo, hi = part_bounds(pos.shape[0], n_parts, c)
-        _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, drift, y_top, check_list,
+        _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list,
                     part_sums[c], radius, omega, alpha, frc)  # fmt: skip
     dy_sum = part_sums[0].dy
     stale = part_sums[0].stale > 0
@@ -128,8 +141,8 @@ _move_on_threads = threads_only(_move_parts, (0.0, False))
 
 
 @unit
-def move_bodies(st, prm, h, drift, part_sums, frc, threads):
-    """Advance every body by v h + a h^2 / 2 (and, with `drift`, the disks' velocities by a h,
+def move_bodies(st, prm, h, kick_1988, part_sums, frc, threads):
+    """Advance every body by v h + a h^2 / 2 (and, with `kick_1988`, the disks' velocities by a h,
     with a found from the forces `frc` [N] in the same pass).
 
     Returns the top block's displacement (dx, dy) [m], the work of gravity on the disks [J]
@@ -145,13 +158,13 @@ def move_bodies(st, prm, h, drift, part_sums, frc, threads):
     top.drift += dx_top
     if prm.parts == 1:
         part = part_sums[0]
-        _move_disks(0, st.pos.shape[0], st.pos, st.vel, st.acc, st.ref_pos, prm, h, drift,
+        _move_disks(0, st.pos.shape[0], st.pos, st.vel, st.acc, st.ref_pos, prm, h, kick_1988,
                     top.y, prm.verlet_list, part, st.radius, st.omega, st.alpha, frc)  # fmt: skip
         dy_sum = part.dy
         stale = part.stale > 0
     else:
         dy_sum, stale = _move_on_threads(threads, st.pos, st.vel, st.acc, st.ref_pos, prm, h,
-                                         drift, top.y, prm.verlet_list, part_sums, st.radius,
+                                         kick_1988, top.y, prm.verlet_list, part_sums, st.radius,
                                          st.omega, st.alpha, frc)  # fmt: skip
     stale = prm.verlet_list and (stale or top_far(top, prm))
     return dx_top, dy_top, -prm.mass * prm.g_disks * dy_sum, stale
