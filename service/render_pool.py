@@ -154,9 +154,16 @@ class RenderPool:
         if self._slots is None:
             self._slots = asyncio.Semaphore(self.workers)
         async with self._slots:
-            proc = self._idle.pop() if self._idle else _Process(self.memory_bytes)
+            proc = self._idle.pop() if self._idle else None
+            if proc is None or not proc.proc.is_alive():  # one that died idle is replaced
+                if proc is not None:
+                    proc.kill()
+                proc = _Process(self.memory_bytes)
             try:
-                proc.conn.send((task, kwargs))
+                try:
+                    proc.conn.send((task, kwargs))
+                except OSError:
+                    raise RenderFailed("the render process could not be reached") from None
                 answer = await self._answer(proc)
             except BaseException:
                 proc.kill()  # timed out, died, or the request went away mid-render

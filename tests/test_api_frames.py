@@ -200,3 +200,20 @@ def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path
             assert "frame-00000-speed-x0.0-5.9.png" in kept
         finally:
             writer.close()
+
+
+def test_a_render_process_that_died_idle_is_replaced(client, settings):
+    import multiprocessing
+
+    run_id = client.post("/runs", json=PICTURED).json()["id"]
+    writer = _trajectory(settings.data_dir / "runs" / run_id, 2)
+    try:
+        assert client.get(f"/runs/{run_id}/frames/0.png").status_code == 200
+        renderers = [p for p in multiprocessing.active_children() if p.name == "snoflo-render"]
+        assert len(renderers) == 1
+        renderers[0].kill()
+        renderers[0].join()
+        r = client.get(f"/runs/{run_id}/frames/1.png")
+        assert r.status_code == 200 and r.content.startswith(b"\x89PNG")
+    finally:
+        writer.close()
