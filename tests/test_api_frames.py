@@ -1,6 +1,7 @@
 """Pictures and films over HTTP: content types, caching, errors, pictures at interval ends."""
 
 import io
+from contextlib import contextmanager
 
 import h5py
 import numpy as np
@@ -107,15 +108,23 @@ def _snapshot(k, pos, d=1e-3):
                     4 * d, 0.0, d, none)  # fmt: skip
 
 
-def _trajectory(run_dir, frames):
-    """A trajectory of nine disks with `frames` snapshots, left open for writing (SWMR)."""
+@contextmanager
+def _being_written(client, data_dir, frames):
+    """A queued run (no worker takes it) whose trajectory of nine disks holds `frames`
+    snapshots and is open for writing (SWMR) while in the block: (run id, its directory,
+    the writer)."""
+    run_id = client.post("/runs", json=PICTURED).json()["id"]
+    run_dir = data_dir / "runs" / run_id
     run_dir.mkdir(parents=True, exist_ok=True)
     writer = TrajectoryWriter(run_dir, Layout(9, 4, "test"))
     d = 1e-3
     pos = np.array([[(k % 3 + 1) * d, (k // 3 + 1) * d] for k in range(9)])
-    for k in range(frames):
-        writer.append(_snapshot(k, pos))
-    return writer
+    try:
+        for k in range(frames):
+            writer.append(_snapshot(k, pos))
+        yield run_id, run_dir, writer
+    finally:
+        writer.close()
 
 
 def test_pictures_of_a_file_being_created_are_503_with_retry_after(client, settings):
@@ -130,52 +139,37 @@ def test_pictures_of_a_file_being_created_are_503_with_retry_after(client, setti
 
 
 def test_a_film_of_no_committed_frames_is_409(client, settings):
-    run_id = client.post("/runs", json=PICTURED).json()["id"]
-    writer = _trajectory(settings.data_dir / "runs" / run_id, 0)
-    try:
+    with _being_written(client, settings.data_dir, 0) as (run_id, run_dir, writer):
         r = client.get(f"/runs/{run_id}/film.gif")
         assert r.status_code == 409 and "no committed snapshots" in r.json()["detail"]
         assert client.get(f"/runs/{run_id}/frames/latest.png").status_code == 404
-    finally:
-        writer.close()
 
 
 def test_degenerate_crops_are_422_naming_the_size(client, settings):
-    run_id = client.post("/runs", json=PICTURED).json()["id"]
-    writer = _trajectory(settings.data_dir / "runs" / run_id, 1)
-    try:
+    with _being_written(client, settings.data_dir, 1) as (run_id, run_dir, writer):
         for crop, words in (("x0=0&x1=1e-9", "exceeds the limit"),
                             ("x0=1e-320&x1=2e-320", "no finite size")):  # fmt: skip
             r = client.get(f"/runs/{run_id}/frames/0.png?{crop}")
             assert r.status_code == 422, (crop, r.text)
             detail = r.json()["detail"][0]
             assert detail["loc"] == ["query", "x1"] and words in detail["msg"], detail
-    finally:
-        writer.close()
 
 
 def test_crops_differing_in_the_seventh_digit_are_two_pictures(client, settings):
-    run_id = client.post("/runs", json=PICTURED).json()["id"]
-    run_dir = settings.data_dir / "runs" / run_id
-    writer = _trajectory(run_dir, 1)
-    try:
+    with _being_written(client, settings.data_dir, 1) as (run_id, run_dir, writer):
         a = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2.0000001")
         b = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2.0000002")
         assert a.status_code == b.status_code == 200
         names = sorted(p.name for p in (run_dir / "pictures").iterdir())
         assert names == ["frame-00000-speed-x0.0-2.0000001.png",
                          "frame-00000-speed-x0.0-2.0000002.png"]  # fmt: skip
-    finally:
-        writer.close()
 
 
 def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path):
     settings = Settings(data_dir=tmp_path, picture_cache_bytes=2**20)
     with TestClient(create_app(settings), base_url="http://localhost") as client:
-        run_id = client.post("/runs", json=PICTURED).json()["id"]
-        pictures = tmp_path / "runs" / run_id / "pictures"
-        writer = _trajectory(tmp_path / "runs" / run_id, 3)
-        try:
+        with _being_written(client, tmp_path, 3) as (run_id, run_dir, writer):
+            pictures = run_dir / "pictures"
             first = client.get(f"/runs/{run_id}/film.gif")
             assert first.status_code == 200
             assert [p.name for p in pictures.glob("film-*")] == ["film-3-speed-1-10.gif"]
@@ -198,16 +192,12 @@ def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path
             kept = {p.name for p in pictures.iterdir()}
             assert "frame-00000-speed-x0.0-2.0.png" not in kept
             assert "frame-00000-speed-x0.0-5.9.png" in kept
-        finally:
-            writer.close()
 
 
 def test_a_render_process_that_died_idle_is_replaced(client, settings):
     import multiprocessing
 
-    run_id = client.post("/runs", json=PICTURED).json()["id"]
-    writer = _trajectory(settings.data_dir / "runs" / run_id, 2)
-    try:
+    with _being_written(client, settings.data_dir, 2) as (run_id, run_dir, writer):
         assert client.get(f"/runs/{run_id}/frames/0.png").status_code == 200
         renderers = [p for p in multiprocessing.active_children() if p.name == "snoflo-render"]
         assert len(renderers) == 1
@@ -215,5 +205,3 @@ def test_a_render_process_that_died_idle_is_replaced(client, settings):
         renderers[0].join()
         r = client.get(f"/runs/{run_id}/frames/1.png")
         assert r.status_code == 200 and r.content.startswith(b"\x89PNG")
-    finally:
-        writer.close()
