@@ -68,6 +68,3 @@ class PictureCache:
     def _remove(self, path: Path) -> None:
         path.unlink(missing_ok=True)
         self._index().pop(path, None)
-
-    def total_bytes(self) -> int:
-        return sum(size for _, size in self._index().values())

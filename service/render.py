@@ -6,7 +6,7 @@ block's row apart from the free disks, the cell's width marked. The free disks a
 by their speed relative to the local mean flow (the mean vx of their height band), by height,
 or not at all. Disks are drawn as one EllipseCollection per kind, so 10^5 disks take one
 draw call, not one patch each. Figures are built without pyplot (matplotlib's Figure and its
-Agg canvas), so the API's worker threads can render side by side.
+Agg canvas): no global figure state, whichever process or thread draws.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import Literal, NamedTuple, get_args
 
 import h5py
 import numpy as np
@@ -24,7 +24,9 @@ import numpy as np
 from snoflo.storage.migrate import walls_of_layout_1
 from snoflo.storage.trajectory import NM_PER_M, TRAJECTORY_NAME
 
-COLOURINGS = ("speed", "height", "none")
+#: what the free disks can be coloured by
+Colour = Literal["speed", "height", "none"]
+COLOURINGS: tuple[str, ...] = get_args(Colour)
 FLOOR_COLOUR, BLOCK_COLOUR, DISK_COLOUR = "#555555", "#8b1a1a", "#c8a165"
 
 
@@ -103,13 +105,21 @@ def snapshots(run_dir: Path, index: int = 0) -> Snapshots:
     return Snapshots(n, contacts_from, float(period), float(y_top), float(d))
 
 
+def view(
+    period: float, y_top: float, d: float, window: tuple[float, float] | None = None
+) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1) [m] a picture shows: the cell and half a disk beyond its sides, or
+    x cropped to `window` [d]; from below the floor row to above the top row."""
+    x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
+    return x0, x1, -0.6 * d, y_top + 0.6 * d
+
+
 def figure_inches(period: float, y_top: float, d: float,
                   window: tuple[float, float] | None = None,
                   width_in: float = 8.0) -> tuple[float, float]:  # fmt: skip
     """(width, height) [in] of the figure of a frame of this geometry, cropped in x to
     `window` [d]; the height is infinite for a window too narrow to divide by."""
-    x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
-    y0, y1 = -0.6 * d, y_top + 0.6 * d
+    x0, x1, y0, y1 = view(period, y_top, d, window)
     span = x1 - x0
     try:
         height = width_in * (y1 - y0) / span + 0.8 if span > 0 else math.inf
@@ -218,8 +228,7 @@ def draw(frame: Frame, colour: str = "speed", window: tuple[float, float] | None
     if colour not in COLOURINGS:
         raise ValueError(f"colour must be one of {', '.join(COLOURINGS)}, not {colour!r}")
     d, period = frame.d, frame.period
-    x0, x1 = (-0.5 * d, period + 0.5 * d) if window is None else (window[0] * d, window[1] * d)
-    y0, y1 = -0.6 * d, frame.y_top + 0.6 * d
+    x0, x1, y0, y1 = view(period, frame.y_top, d, window)
     fig = Figure(figsize=figure_inches(period, frame.y_top, d, window, width_in))
     FigureCanvasAgg(fig)
     ax = fig.subplots()

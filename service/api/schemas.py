@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from snoflo.solver.config import RunConfig
+
+from ..render import Colour
 
 
 class Estimate(BaseModel):
@@ -164,7 +165,7 @@ class PictureQuery(BaseModel):
 
     model_config = ConfigDict(allow_inf_nan=False)
 
-    color: Literal["speed", "height", "none"] = "speed"
+    color: Colour = "speed"
     forces: bool = Field(False, description="draw the force chains")
     x0: float | None = Field(None, ge=-1e6, le=1e6, description="crop: left edge [d] (with x1)")
     x1: float | None = Field(None, ge=-1e6, le=1e6, description="crop: right edge [d]")
@@ -188,6 +189,6 @@ class FilmQuery(BaseModel):
 
     model_config = ConfigDict(allow_inf_nan=False)
 
-    color: Literal["speed", "height", "none"] = "speed"
+    color: Colour = "speed"
     every: int = Field(1, ge=1, le=10**6, description="every K-th snapshot")
     fps: int = Field(10, ge=1, le=50, description="frames per second")
