@@ -9,6 +9,8 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from snoflo.solver.codes import CONTACT_LAWS, INTEGRATORS
+
 
 def _run_with_progress(job, config, total_time: float, quiet: bool, run_dir: Path) -> int:
     """Run `job(progress)`, print the summary; exit 3 on a solver failure."""
@@ -139,8 +141,8 @@ def _collision_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--k-load", type=float, default=45000.0, help="K1 [N/m]")
     p.add_argument("--mass", type=float, default=5e-7, help="disk mass [kg]")
     p.add_argument("--dt", type=float, default=1e-7, help="time step [s]")
-    p.add_argument("--integrator", choices=["verlet", "snoflo1988"], default="verlet")
-    p.add_argument("--contact-law", choices=["walton_braun", "snoflo1988"], default="walton_braun")
+    p.add_argument("--integrator", choices=list(INTEGRATORS), default="verlet")
+    p.add_argument("--contact-law", choices=list(CONTACT_LAWS), default="walton_braun")
     p.add_argument("--wall", action="store_true", help="hit a fixed wall disk (mu = m)")
     p.add_argument("--json", action="store_true", help="print JSON")
 

@@ -16,6 +16,7 @@ import numpy as np
 from . import kinds
 from . import records as rec
 from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
+from .contact import unloading_force
 from .geometry import min_image
 from .jit import kernel
 from .params import Params
@@ -110,7 +111,7 @@ def _collide(st, prm, ws, info, speed, wall):
             touched = True
         elif touched:
             # the force is linear in the overlap here: interpolate its zero crossing
-            raw = prm.k2 * (prm.d - s_eval - h[0].d0)
+            raw = unloading_force(s_eval, h[0].d0, prm.law, prm.d, prm.k2)
             t_end = t - prm.dt + prm.dt * f_prev / (f_prev - raw) if f_prev > raw else t
             rebound = st.vel[0, 1] if wall else st.vel[1, 0] - st.vel[0, 0]
             return rebound / speed, t_end - dt_lag, max_overlap, step + 1

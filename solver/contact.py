@@ -1,5 +1,10 @@
 """Normal contact laws of the soft disks (docs/model.md, "Contact laws").
 
+A law is its code and description in solver.codes (CONTACT_LAWS, from which the config's
+choices are derived) and three functions here, side by side: its force on a pair's history
+(`pair_force`), the energy its contacts store (`stored_energy`) and its unloading line
+(`unloading_force`, whose zero crossing ends a contact). Each dispatches on the law's code.
+
 Walton, O. R. & Braun, R. L. (1986), "Viscosity, granular-temperature, and stress calculations
 for shearing assemblies of inelastic, frictionless disks", J. Rheol. 30, 949: a hysteretic
 spring, stiffness K1 while loading past the largest overlap of the contact and K2 on the
@@ -86,7 +91,7 @@ def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic):
         lost = 0.0
         if law != LAW_WALTON_BRAUN and f_prev > 0.0:
             # the 1988 bookkeeping closes the contact: work down to delta = 0
-            lost = f_prev * f_prev / (2.0 * k2) - 0.5 * f_prev * (d - s1)
+            lost = stored_energy(f_prev, law, k2) - 0.5 * f_prev * (d - s1)
         return 0.0, False, lost, 0.0, 0.0, s, s1, 0.0
     if law == LAW_WALTON_BRAUN:
         raw, dmax, d0, lost = walton_braun(s, dmax, d0, d, k1, k2, plastic)
@@ -96,3 +101,17 @@ def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic):
         active = raw >= 0.0
     force = raw if raw > 0.0 else 0.0
     return force, active, lost, dmax, d0, s, s1, force
+
+
+@inlined
+def stored_energy(f, law, k2):
+    """Energy a contact of force f >= 0 [N] returns if unloaded now [J]: both laws unload on
+    the K2 line, so F^2 / (2 K2)."""
+    return f * f / (2.0 * k2)
+
+
+@inlined
+def unloading_force(s, d0, law, d, k2):
+    """The force on the unloading line at separation s [m] with plastic offset d0 [m], negative
+    once the disks have separated past it [N] (its zero crossing ends the contact)."""
+    return k2 * (d - s - d0)

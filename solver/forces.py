@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import prange
 
-from .contact import pair_force
+from .contact import pair_force, stored_energy
 from .geometry import min_image, wall_position
 from .grains import (
     add_torque,
@@ -369,6 +369,6 @@ def stored_elastic_energy(st, prm):
         if f > 0.0:
             _, _, k2, _ = pair_law(st.radius, pair_i[p], pair_j[p], n_free, prm.d, prm.k1,
                                    prm.k2, prm.k_t)  # fmt: skip
-            total += f * f / (2.0 * k2)
+            total += stored_energy(f, prm.law, k2)
     return total + tangential_energy(st.pair_tan, st.omega, pair_i, pair_j, st.radius, n_free,
                                      n_pairs, prm)  # fmt: skip

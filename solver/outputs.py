@@ -82,6 +82,8 @@ QUANTITIES = (
        "share of contacts at the Coulomb limit, central layer"),
     _q("shear_rate", "shear rate", "1/s", "interval", "rheology", "d(mean vx)/dy, central layer"),
     _q("pressure", "pressure σyy", "N/m", "interval", "rheology", "normal stress, central layer"),
+    _q("granular_temperature", "granular temperature", "m²/s²", "interval", "rheology",
+       "(var vx + var vy) / 2 about each bin's mean flow, mass-weighted, central layer"),
     # the y-profiles of one interval, each (bins,)
     _q("solid_fraction", "solid fraction", "", "profile", "run", "area fraction per bin"),
     _q("mean_vx", "mean vx", "m/s", "profile", "run", "mean x velocity per bin"),

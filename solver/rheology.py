@@ -15,7 +15,8 @@ second disk, l the branch from the first to it, so that a compressed layer has s
 From it: P = sigma_yy, mu = -sigma_xy / sigma_yy, the shear rate (the mass-weighted slope of
 the mean vx across the layer), I = shear rate * mean diameter * sqrt(rho / P) with rho the
 material's areal density m / (pi d^2 / 4), the solid fraction, the coordination number
-(contacts per disk) and the share of contacts at the Coulomb limit.
+(contacts per disk), the share of contacts at the Coulomb limit and the granular
+temperature (the mass-weighted velocity fluctuations about each bin's mean flow).
 
 A run without `run.rheology` has a `rheo` array of length 0 and samples nothing.
 """
@@ -194,4 +195,8 @@ def central_layer(
         "sliding_fraction": _ratio(float(c["sliding"].sum()), float(c["contacts"].sum())),
         "shear_rate": shear_rate,
         "pressure": pressure,
+        "granular_temperature": float(
+            (np.nan_to_num(kxx[central]).sum() + np.nan_to_num(kyy[central]).sum())
+            / (2.0 * c["mass"].sum())
+        ),
     }, profiles

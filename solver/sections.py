@@ -18,6 +18,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from .codes import CONTACT_LAWS, INTEGRATOR_DESCRIPTIONS, INTEGRATORS, LAW_DESCRIPTIONS
+
 MAX_PARTITIONS = 64
 #: default k_t / K1: 2/7, the ratio Silbert et al., Phys. Rev. E 64, 051302 (2001) use with
 #: linear springs, as many shear-cell studies since
@@ -31,6 +33,11 @@ DEFAULT_TOLERANCE = 1e-4
 #: share of forced-elastic collisions, and collisions per free disk per contact time t_c
 DEFAULT_MAX_ELASTIC_FRACTION = 0.35
 DEFAULT_MAX_COLLISION_RATE = 0.5
+
+
+def _choices(descriptions: dict[str, str]) -> str:
+    """A field's description listing its choices: "'a': what a is; 'b': ..."."""
+    return "; ".join(f"{name!r}: {text}" for name, text in descriptions.items())
 
 
 def one_line(err: ValueError) -> str:
@@ -217,12 +224,11 @@ class NumericsConfig(Section):
         description="with dt = 'auto': largest restitution error |e - sqrt(K1/K2)| of the "
         f"isolated collision at any touch phase, default {DEFAULT_TOLERANCE:g} [-]",
     )
-    integrator: Literal["verlet", "snoflo1988"] = Field(
-        "verlet", description="velocity Verlet, or the thesis's x += v dt + a dt^2/2, v += a dt"
+    integrator: Literal[tuple(INTEGRATORS)] = Field(  # type: ignore[valid-type]
+        "verlet", description=_choices(INTEGRATOR_DESCRIPTIONS)
     )
-    contact_law: Literal["walton_braun", "snoflo1988"] = Field(
-        "walton_braun",
-        description="documented Walton-Braun law, or the rule the thesis's program ran",
+    contact_law: Literal[tuple(CONTACT_LAWS)] = Field(  # type: ignore[valid-type]
+        "walton_braun", description=_choices(LAW_DESCRIPTIONS)
     )
     free_flight: bool = Field(True, description="jump across stretches with no overlapping pair")
     check_stability: bool = Field(

@@ -64,6 +64,25 @@ def test_the_layer_formulas_on_known_sums():
     assert all(math.isnan(v) for v in none.values())
 
 
+def test_the_layer_temperature_is_the_velocity_variance_about_each_bins_mean_flow():
+    """Two disks of equal mass per bin with vx = u_b +- a and vy = +-c: T = (a^2 + c^2) / 2,
+    whatever each bin's mean flow u_b."""
+    config = RunConfig.model_validate({"run": {"rheology": True}})
+    prm = make_params(config)
+    h, d = prm.bin_h, prm.d
+    bins, T, m, a, c = 40, 2.0, 1e-3, 0.3, 0.1
+    rheo = np.zeros(bins, dtype=rec.RHEO)
+    u = 50.0 * (np.arange(bins) + 0.5) * h  # the bins' mean flow [m/s]
+    rheo["disks"] = 2.0 * T
+    rheo["mass"] = 2.0 * m * T
+    rheo["mvx"] = m * T * ((u + a) + (u - a))
+    rheo["mvxx"] = m * T * ((u + a) ** 2 + (u - a) ** 2)
+    rheo["mvyy"] = 2.0 * m * T * c * c
+    rheo["cyy"] = 5.0 * prm.period * h * T
+    got, _ = central_layer(rheo, prm, T, 9.0 * d, 1.0 * d, d)
+    assert got["granular_temperature"] == pytest.approx(0.5 * (a * a + c * c))
+
+
 @pytest.fixture(scope="module")
 def dense_rows():
     return [iv["measurements"] for iv in run_config(RunConfig.model_validate(DENSE))]
@@ -89,6 +108,24 @@ def test_the_layer_carries_the_blocks_weight(dense_rows):
     assert abs(pressures.mean() - p_d) < max(3 * err, 0.15 * p_d)
     for r in dense_rows[4:]:
         assert 0.6 < r["solid_fraction"] < 0.85 and 0 <= r["sliding_fraction"] <= 1
+
+
+def test_the_layer_temperature_agrees_with_the_temperature_profile():
+    """Two accumulations of one thing: for equal disks the central layer's temperature (mass
+    moments, solver.rheology) is the disk-count-weighted mean of the granular-temperature
+    profile (the profile sums, solver.events) over the same bins."""
+    run = {"duration": 0.04, "interval": 0.02, "rheology": True, "wall_exclusion_d": 1}
+    config = RunConfig.model_validate({"drive": {"overburden": 15000}, "run": run})
+    prm = make_params(config)
+    exclusion = config.run.wall_exclusion_d * prm.d
+    for iv in run_config(config):
+        lo = np.arange(len(iv["profiles"]["granular_temperature"])) * prm.bin_h
+        y_top = iv["measurements"]["flow_depth_d"] * prm.d
+        central = (lo >= exclusion) & (lo + prm.bin_h <= y_top - exclusion)
+        counts = iv["profiles"]["solid_fraction"][central]  # proportional to the disk count
+        temps = np.nan_to_num(iv["profiles"]["granular_temperature"][central])
+        expected = np.sum(counts * temps) / np.sum(counts)
+        assert iv["measurements"]["granular_temperature"] == pytest.approx(expected, rel=1e-9)
 
 
 def test_measuring_changes_nothing_of_the_run(tmp_path):
