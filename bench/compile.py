@@ -37,14 +37,14 @@ EXTRAS = {
 _CHILD = """
 import json, sys, time
 t = time.perf_counter()
-from snoflo.solver import warmup
+from snoflo.solver import kinds
 from snoflo.solver.config import RunConfig
 from snoflo.solver.run import run_config
 kind, extra = sys.argv[1], json.loads(sys.argv[2])
 if extra is None:
-    warmup.compile_kind(kind)
+    kinds.compile_kind(kind)
 else:
-    run_config(RunConfig.model_validate(warmup._merged(warmup.kinds.WARMUP_BASE, extra)))
+    run_config(RunConfig.model_validate(kinds._merged(kinds.WARMUP_BASE, extra)))
 print(json.dumps({"wall_s": time.perf_counter() - t}))
 """
 

@@ -197,7 +197,7 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_warmup(args) -> int:
-    from snoflo.solver.warmup import ALL_KINDS, warm_up
+    from snoflo.solver.kinds import ALL_KINDS, warm_up
 
     from .progress import progress_bar
 

@@ -4,7 +4,7 @@ calibration of K2 for a wanted restitution (the thesis found K1/K2 = 0.45 by tri
 Two free disks approach along the line of centres at relative speed V (centre-of-mass
 frame), or one disk hits a fixed floor disk at speed V; the run starts at first touch. The
 pair sits in a shear cell of its own, with no drive and no gravity, and advances with the
-very step functions of the time loop (solver.steps).
+very step functions of the time loop (solver.kernel).
 """
 
 from __future__ import annotations
@@ -19,12 +19,11 @@ from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
 from .contact import unloading_force
 from .geometry import min_image
 from .jit import kernel
-from .params import Params
+from .kernel import snoflo1988_step, verlet_step
+from .params import Params, make_workspace
 from .sections import TANGENTIAL_RATIO
 from .state import all_pairs, new_state
-from .steps import snoflo1988_step, verlet_step
 from .timestep import contact_time
-from .workspace import make_workspace
 
 _MAX_STEPS = 10_000_000
 #: wall disks per row of the cell the collision runs in (the walls stay out of reach)

@@ -1,6 +1,6 @@
 """What every event of the time loop shares: the clock, the checks, the sums, the jumps.
 
-An event is a fixed step of one integrator (solver.steps) or a free-flight jump. Each ends
+An event is a fixed step of one integrator (solver.kernel) or a free-flight jump. Each ends
 in `finish_event`, which lands the clock exactly on the boundary, samples the profiles when
 due and checks the bodies; each failure fills the records.INFO record and returns its code.
 """

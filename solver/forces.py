@@ -108,9 +108,8 @@ def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, g):
         s, h.dmax, h.d0, h.s1, h.s2, h.f, prm.law, reach, k1, k2, prm.plastic
     )
     scale = force / s  # zero force adds exact zeros
-    fx, fy, ft, slid = tangential_force(g.tan, g.omega, g.alpha, g.radius, p, i, j, n_free,
-                                        g.vel, g.acc, prm, top, kt, dx / s, dy / s, scale * dx,
-                                        scale * dy, force, g.h, g.half)  # fmt: skip
+    fx, fy, ft, slid = tangential_force(g, p, i, j, n_free, prm, top, kt, dx / s, dy / s,
+                                        scale * dx, scale * dy, force)  # fmt: skip
     return True, fx, fy, s, reach, active, lost + slid, ft
 
 

@@ -118,18 +118,20 @@ def radius_of(radius, i, d):
 
 # --- friction -------------------------------------------------------------------------------
 @unit
-def tangential_force(tan, omega, alpha, radius, p, i, j, n_free, vel, acc, prm, top, kt,
-                     nx, ny, fxn, fyn, fn, h, half):  # fmt: skip
+def tangential_force(g, p, i, j, n_free, prm, top, kt, nx, ny, fxn, fyn, fn):
     """The contact force of listed pair p on disk j (minus it on i): the normal part (fxn,
-    fyn) [N] of magnitude fn plus, with friction, F_t along t = (-n_y, n_x). A pair that has
-    just separated (fn = 0) has a limit of zero: its spring is emptied through the slider.
+    fyn) [N] of magnitude fn along (nx, ny) plus, with friction (`g`: the run's Grains;
+    stiffness kt [N/m]), F_t along t = (-n_y, n_x). A pair that has just separated (fn = 0)
+    has a limit of zero: its spring is emptied through the slider.
 
     Returns (fx, fy [N], F_t [N], energy lost in the slider [J]) and advances the spring's
     stretch by the relative tangential displacement of the contact points over the move of
-    h [s] since the last evaluation, from the mean velocities over it: v + a `half`, with
+    g.h [s] since the last evaluation, from the mean velocities over it: v + a g.half, with
     half = h / 2 when the velocities are those before the move (Verlet), -h / 2 when they
     were already kicked by a h (the 1988 scheme).
     """
+    tan, omega, alpha, radius = g.tan, g.omega, g.alpha, g.radius
+    vel, acc, h, half = g.vel, g.acc, g.h, g.half
     if not has(omega):
         return fxn, fyn, 0.0, 0.0
     ri = radius_of(radius, i, prm.d)

@@ -3,7 +3,7 @@
 `verlet`: x += v h + a h^2/2; forces at the new x; v += (a + a_new) h / 2.
 `snoflo1988` (the thesis): forces at the current x; x += v h + a h^2/2; v += a h.
 The top block moves at the imposed speed u in x and by the same scheme in y under its
-contact force and gravity. solver.steps puts these together into one step per integrator.
+contact force and gravity. solver.kernel puts these together into one step per integrator.
 
 With prm.parts > 1 the disk loops run part by part in threaded kernels (see forces); sums
 over disks are summed per part and then over parts in order, so threads do not change them.

@@ -21,7 +21,7 @@ from numba import njit, types
 from numba.extending import overload
 
 # `_nrt=False` compiles without the reference-counting runtime: the kernels only index
-# arrays they are given (temporaries come from snoflo.solver.workspace), and skipping the atomic
+# arrays they are given (temporaries come from snoflo.solver.params), and skipping the atomic
 # reference counts on every array argument halves the cost of a step of a small scene.
 #
 # `error_model="numpy"`: a float division by zero gives inf or NaN, which the run's checks
@@ -94,7 +94,7 @@ def threaded_kernel(fn):
 
 def threads_only(threaded, idle=None):
     """A function `call(threads, *args)` for compiled code: `threaded(*args)` where `threads`
-    is an array (a scene of several parts, solver.workspace), the constant `idle` where it is
+    is an array (a scene of several parts, solver.params), the constant `idle` where it is
     None (never run: such scenes take their serial path), and then `threaded` is not
     compiled at all, so a small scene's loop does not pay for the threaded kernels."""
 

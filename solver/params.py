@@ -1,11 +1,22 @@
-"""The kernels' parameters: one typed record, built once per run from its RunConfig."""
+"""What the kernels are given besides the state: the run's parameters, one typed record
+built once per run from its RunConfig, and the scratch arrays of the compiled loop,
+allocated once per run from Python.
+
+The kernels are compiled without Numba's reference-counting runtime (see jit.py), so they
+cannot allocate: every temporary lives in the workspace. Nothing in it is state: a
+checkpoint skips it.
+"""
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
+import numpy as np
+
+from . import records as rec
 from .codes import CONTACT_LAWS, INTEGRATORS
 from .config import RunConfig
+from .state import PAIR_DTYPE
 
 
 class Params(NamedTuple):
@@ -70,4 +81,78 @@ def make_params(config: RunConfig) -> Params:
         reach=config.spacing_d * d,
         mu_p=p.friction,
         k_t=p.kt,
+    )
+
+
+#: largest number of partners one disk can have within d + skin (2-D, skin <= 0.45 d)
+MAX_CANDIDATES = 64
+
+
+class Workspace(NamedTuple):
+    """Temporaries; shapes: N free disks, W wall disks per row, P list capacity, C cells,
+    R parts (prm.parts)."""
+
+    frc: np.ndarray  #: (N, 2) contact forces [N]
+    counts: np.ndarray  #: (R, N + 2W) records.COUNTS of each body, per part
+    spills: np.ndarray  #: (P,) records.SPILL, entries adding to a higher part (R > 1)
+    spans: np.ndarray  #: (R,) records.SPAN, each part's spills
+    parts: np.ndarray  #: (R,) records.EVAL, each part's force evaluation
+    part_sums: np.ndarray  #: (R,) records.PART, each part's disk loop of a move
+    ev: np.ndarray  #: (1,) records.EVAL, the last force evaluation
+    loop: np.ndarray  #: (1,) records.LOOP, the time loop's flags
+    pending: np.ndarray  #: (1,) records.PENDING, a Verlet step stopped by a list overflow
+    list_i: np.ndarray  #: (P,) int32 new list under construction
+    list_j: np.ndarray  #: (P,) int32
+    list_src: np.ndarray  #: (P,) int32 each new entry's old entry, -1 for a new pair
+    cell_start: np.ndarray  #: (C + 1,) int64 first slot of each cell
+    cell_fill: np.ndarray  #: (C,) int64 fill pointer of each cell
+    cell_of: np.ndarray  #: (N,) int64 cell of each disk
+    cell_disks: np.ndarray  #: (N,) int64 disks sorted by cell
+    candidates: np.ndarray  #: (MAX_CANDIDATES,) int64 partners of one disk
+    trq: np.ndarray  #: (N,) torques [N m] (friction only, else (0,))
+    spill_trq: np.ndarray  #: (P,) torques spilled onto higher parts [N m] (friction, R > 1)
+    #: None with one part; with several, a (0,) array, so that only such scenes compile the
+    #: threaded kernels (solver.jit.threads_only)
+    threads: np.ndarray | None
+
+
+def max_cells(prm: Params) -> int:
+    """Cells of the largest grid a list build can need (the cell up to its ceiling)."""
+    reach = prm.reach + prm.skin
+    nx = max(1, int(prm.period / reach))
+    ny = int((prm.y_ceiling + reach) / reach) + 2
+    return nx * ny
+
+
+def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
+    """Scratch arrays for a run of n_free disks and a pair list of `capacity`."""
+    cells = max_cells(prm)
+    bodies = n_free + 2 * prm.n_wall
+    spill = capacity if prm.parts > 1 else 0
+    rough = prm.mu_p > 0.0
+    loop = rec.record(rec.LOOP)
+    loop["jump_limit"] = np.inf  # no jump yet
+    part_sums = np.zeros(prm.parts, dtype=rec.PART)
+    part_sums["bad"] = -1  # no move yet, so no bad disk noted
+    return Workspace(
+        frc=np.zeros((n_free, 2)),
+        counts=np.zeros((prm.parts, bodies), dtype=rec.COUNTS),
+        spills=np.zeros(spill, dtype=rec.SPILL),
+        spans=np.zeros(prm.parts, dtype=rec.SPAN),
+        parts=np.zeros(prm.parts, dtype=rec.EVAL),
+        part_sums=part_sums,
+        ev=rec.record(rec.EVAL),
+        loop=loop,
+        pending=rec.record(rec.PENDING),
+        list_i=np.zeros(capacity, dtype=PAIR_DTYPE),
+        list_j=np.zeros(capacity, dtype=PAIR_DTYPE),
+        list_src=np.zeros(capacity, dtype=PAIR_DTYPE),
+        cell_start=np.zeros(cells + 1, dtype=np.int64),
+        cell_fill=np.zeros(cells, dtype=np.int64),
+        cell_of=np.zeros(n_free, dtype=np.int64),
+        cell_disks=np.zeros(n_free, dtype=np.int64),
+        candidates=np.zeros(MAX_CANDIDATES, dtype=np.int64),
+        trq=np.zeros(n_free if rough else 0),
+        spill_trq=np.zeros(spill if rough else 0),
+        threads=np.zeros(0) if prm.parts > 1 else None,
     )

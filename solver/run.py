@@ -21,11 +21,10 @@ from .eventdriven.method import EventDriven
 from .failures import SolverFailure, describe, energy_failure
 from .kernel import advance, prime
 from .measure import elastic_energy, interval_measurements, interval_profiles, kinetic_energy
-from .params import Params, make_params
+from .params import Params, make_params, make_workspace
 from .rheology import central_layer
 from .schedule import Boundary, schedule
 from .state import SolverState, initial_state, soft_state
-from .workspace import make_workspace
 
 #: most steps and jumps per kernel call of the soft method
 EVENTS_PER_CALL = 500_000

@@ -10,7 +10,7 @@ from conftest import thesis
 from numba import njit
 
 from snoflo.solver import Simulation
-from snoflo.solver.eventdriven.pairs import pair_contact_time
+from snoflo.solver.eventdriven.predict import pair_contact_time
 from snoflo.solver.freeflight import image_safe_limit
 
 

@@ -8,9 +8,8 @@ from snoflo.solver import RunConfig
 from snoflo.solver import records as rec
 from snoflo.solver.forces import evaluate_forces
 from snoflo.solver.jit import kernel
-from snoflo.solver.params import make_params
+from snoflo.solver.params import make_params, make_workspace
 from snoflo.solver.state import all_pairs, empty_history, new_state
-from snoflo.solver.workspace import make_workspace
 
 
 def random_packing(rng, n, width, height, d):

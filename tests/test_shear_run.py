@@ -113,7 +113,7 @@ def test_overlap_counting_of_multi_contacts_includes_the_force_counting(short_th
 def test_a_pair_list_that_overflows_mid_run_grows_and_changes_nothing(numerics, monkeypatch):
     # the list is cut to what the first build needed, so that later rebuilds overflow; a
     # Verlet rebuild overflows after its move, and that step is finished once the list grew
-    from snoflo.solver.workspace import make_workspace
+    from snoflo.solver.params import make_workspace
 
     config = thesis(
         scene={"width": 40, "rows": 6, "cols": 40, "jitter": 0.02},

@@ -30,8 +30,7 @@ from ..integrate import first_bad_disk, outside_cell
 from ..jit import inlined, kernel, unit
 from .calendar import build_calendar, next_event, reschedule
 from .cells import cross, crossing, disk_at, fill_grid, fly_disk, sample_lazy
-from .collide import BLOCK, FLOOR, FREE
-from .loop import _guard, collide_bodies
+from .collide import BLOCK, FLOOR, FREE, Partner, collide_bodies, guard_event
 from .predict import contact_time
 
 #: kinds of a disk's next event
@@ -244,7 +243,7 @@ def _collide(st, prm, ep, i, kind, w, t):
         partner = BLOCK
     rx = min_image(xj - pos[i, 0], prm.period)
     ry = yj - pos[i, 1]
-    return collide_bodies(st, prm, ep, i, w, partner, rx, ry, vxj, vyj, last_j, t)
+    return collide_bodies(st, prm, ep, i, Partner(w, partner, rx, ry, vxj, vyj, last_j), t)
 
 
 @unit
@@ -330,7 +329,7 @@ def _collision_event(st, prm, ep, cc, grid, info, i, kind, t, t_end):
             cc.block_hits[0] += 1
     _predict(st, prm, cc, grid, i, t, t_end)
     # a resting contact counts as a forced-elastic event: a run stuck in one stops
-    return _guard(guard, ep, st.pos.shape[0], forced or not hit, t, info)
+    return guard_event(guard, ep, st.pos.shape[0], forced or not hit, t, info)
 
 
 @kernel

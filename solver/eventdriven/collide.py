@@ -17,16 +17,37 @@ The collapse guard (Luding & McNamara, Granular Matter 1, 113 (1998), the "TC mo
 collision within t_c of a participant's previous one is elastic, and so is one slower
 than `v_elastic` along the normal. Both are counted: they are what keeps an inelastic
 hard-disk flow from collapsing, and how often they act tells whether it is still one.
+`guard_event` counts them in windows of `ep.window` collisions: a window whose collisions come
+faster than `ep.max_rate` per free disk per contact time, or of which more than
+`ep.max_elastic` were forced elastic, stops the run with its status code.
+
+Both event loops (all pairs, cells) collide a disk with its partner through
+`collide_bodies` and count the event through `guard_event`.
 """
 
 import math
+from typing import Any, NamedTuple
 
+from ..codes import FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC, OK
+from ..events import fail
 from ..jit import inlined
 
 #: partner kinds
 FREE = 0
 FLOOR = 1
 BLOCK = 2
+
+
+class Partner(NamedTuple):
+    """The body a free disk i collides with, as the event loop found it."""
+
+    j: Any  #: its id: free disk j, or the wall disk's
+    kind: Any  #: FREE, FLOOR or BLOCK
+    rx: float  #: separation x_j - x_i, minimum image [m]
+    ry: float  #: y_j - y_i [m]
+    vx: float  #: its velocity [m/s] (the block's x speed is the drive's)
+    vy: float
+    last: float  #: the time of its previous collision [s] (-inf for walls)
 
 
 @inlined
@@ -80,3 +101,63 @@ def collide_pair(rx, ry, vxi, vyi, vxj, vyj, e, m, kind, m_top):
     elif kind == BLOCK:
         vyj += impulse * ny / m_top
     return vxi, vyi, vxj, vyj, impulse, impulse * nx, lost
+
+
+@inlined
+def collide_bodies(st, prm, ep, i, partner, t):
+    """Collide free disk i with its Partner at time t [s], if they approach; returns
+    (collided, forced elastic). A block collision adds its impulse [N s] to the block's
+    sums, and its work on the free disks: the drive's, -u J_x, less what the block's fall
+    gave up."""
+    j, kind, rx, ry = partner.j, partner.kind, partner.rx, partner.ry
+    vxj, vyj, last_j = partner.vx, partner.vy, partner.last
+    vel, last = st.vel, st.last_collision
+    top = st.top[0]
+    vxi, vyi = vel[i, 0], vel[i, 1]
+    s = math.sqrt(rx * rx + ry * ry)
+    v_n = ((vxj - vxi) * rx + (vyj - vyi) * ry) / s
+    if v_n >= 0.0:
+        return False, False
+    e, forced = restitution(ep.e, t, last[i], last_j, ep.t_repeat, v_n, ep.v_elastic)
+    vxi, vyi, vxj2, vyj2, impulse, impulse_x, lost = collide_pair(
+        rx, ry, vxi, vyi, vxj, vyj, e, prm.mass, kind, prm.m_top
+    )
+    vel[i, 0] = vxi
+    vel[i, 1] = vyi
+    last[i] = t
+    sums = st.sums[0]
+    if kind == FREE:
+        vel[j, 0] = vxj2
+        vel[j, 1] = vyj2
+        last[j] = t
+    elif kind == BLOCK:
+        sums.fx += impulse_x
+        sums.fy += impulse * ry / s
+        sums.work_in += -prm.u * impulse_x - 0.5 * prm.m_top * (vyj2 * vyj2 - vyj * vyj)
+        top.vy = vyj2
+    sums.dissipated += lost
+    sums.collisions += 1.0
+    if forced:
+        sums.forced_elastic += 1.0
+    return True, forced
+
+
+@inlined
+def guard_event(guard, ep, n_free, forced, t, info):
+    """Count an event in the collapse guard's window; at the window's end, its status."""
+    guard.window_n += 1
+    if forced:
+        guard.window_elastic += 1
+    if guard.window_n < ep.window:
+        return OK
+    span = t - guard.window_t
+    rate = guard.window_n * ep.t_c / (n_free * span) if span > 0.0 else math.inf
+    share = guard.window_elastic / guard.window_n
+    guard.window_t = t
+    guard.window_n = 0
+    guard.window_elastic = 0
+    if rate > ep.max_rate:
+        return fail(info, FAIL_COLLISION_RATE, rate, -1, t)
+    if share > ep.max_elastic:
+        return fail(info, FAIL_FORCED_ELASTIC, share, -1, t)
+    return OK

@@ -10,23 +10,19 @@ every pair is predicted anew: a short horizon passes more pairs over at once, a 
 needs fewer fresh predictions. The calendar is rebuilt from the state at the start of every
 call, so that a run resumed from a checkpoint predicts exactly what the uninterrupted run
 did.
-
-The collapse guard counts collisions in windows of `ep.window`: a window whose collisions
-come faster than `ep.max_rate` per free disk per contact time, or of which more than
-`ep.max_elastic` were forced elastic, stops the run with its status code.
 """
 
 import math
 
-from ..codes import FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC, OK
-from ..events import check_bodies, fail, sample_profile
+from ..codes import OK
+from ..events import check_bodies, sample_profile
 from ..freeflight import fastest_x_speed
 from ..geometry import min_image, partner_position
 from ..integrate import fly
 from ..jit import inlined, kernel, unit
 from .calendar import build_calendar, earliest, next_event, reschedule
-from .collide import BLOCK, FLOOR, FREE, collide_pair, restitution
-from .pairs import pair_contact_time
+from .collide import BLOCK, FLOOR, FREE, Partner, collide_bodies, guard_event
+from .predict import pair_contact_time
 
 #: the prediction horizon: the time in which the fastest relative motion in x crosses this
 #: many periods (a pair tries the images within its own reach, so this sets only how far
@@ -161,67 +157,8 @@ def _collide(st, prm, ep, p, t):
     else:
         kind = BLOCK
         vxj, vyj = prm.u, top.vy
-    hit, forced = collide_bodies(st, prm, ep, i, j, kind, rx, ry, vxj, vyj, last_j, t)
+    hit, forced = collide_bodies(st, prm, ep, i, Partner(j, kind, rx, ry, vxj, vyj, last_j), t)
     return kind, hit, forced
-
-
-@inlined
-def collide_bodies(st, prm, ep, i, j, kind, rx, ry, vxj, vyj, last_j, t):
-    """Collide free disk i with partner j of `kind` (free disk j, floor or block), at
-    separation (rx, ry) [m] and partner velocity (vxj, vyj) [m/s] at time t [s], if they
-    approach; returns (collided, forced elastic). A block collision adds its impulse [N s]
-    to the block's sums, and its work on the free disks: the drive's, -u J_x, less what the
-    block's fall gave up. Both event loops collide through this."""
-    vel, last = st.vel, st.last_collision
-    top = st.top[0]
-    vxi, vyi = vel[i, 0], vel[i, 1]
-    s = math.sqrt(rx * rx + ry * ry)
-    v_n = ((vxj - vxi) * rx + (vyj - vyi) * ry) / s
-    if v_n >= 0.0:
-        return False, False
-    e, forced = restitution(ep.e, t, last[i], last_j, ep.t_repeat, v_n, ep.v_elastic)
-    vxi, vyi, vxj2, vyj2, impulse, impulse_x, lost = collide_pair(
-        rx, ry, vxi, vyi, vxj, vyj, e, prm.mass, kind, prm.m_top
-    )
-    vel[i, 0] = vxi
-    vel[i, 1] = vyi
-    last[i] = t
-    sums = st.sums[0]
-    if kind == FREE:
-        vel[j, 0] = vxj2
-        vel[j, 1] = vyj2
-        last[j] = t
-    elif kind == BLOCK:
-        sums.fx += impulse_x
-        sums.fy += impulse * ry / s
-        sums.work_in += -prm.u * impulse_x - 0.5 * prm.m_top * (vyj2 * vyj2 - vyj * vyj)
-        top.vy = vyj2
-    sums.dissipated += lost
-    sums.collisions += 1.0
-    if forced:
-        sums.forced_elastic += 1.0
-    return True, forced
-
-
-@inlined
-def _guard(guard, ep, n_free, forced, t, info):
-    """Count an event in the collapse guard's window; at the window's end, its status."""
-    guard.window_n += 1
-    if forced:
-        guard.window_elastic += 1
-    if guard.window_n < ep.window:
-        return OK
-    span = t - guard.window_t
-    rate = guard.window_n * ep.t_c / (n_free * span) if span > 0.0 else math.inf
-    share = guard.window_elastic / guard.window_n
-    guard.window_t = t
-    guard.window_n = 0
-    guard.window_elastic = 0
-    if rate > ep.max_rate:
-        return fail(info, FAIL_COLLISION_RATE, rate, -1, t)
-    if share > ep.max_elastic:
-        return fail(info, FAIL_FORCED_ELASTIC, share, -1, t)
-    return OK
 
 
 @kernel
@@ -271,7 +208,7 @@ def advance_events(st, prm, ep, cal, ws, info, t_end, max_events):
             else:  # touching without approaching: a resting contact, which hard disks lack
                 _predict_pair(st, prm, cal, p, t, horizon)
             # a resting contact counts as a forced-elastic event: a run stuck in one stops
-            status = _guard(guard, ep, n, forced or not hit, t, record)
+            status = guard_event(guard, ep, n, forced or not hit, t, record)
             if status != OK:
                 return status
         elif t >= horizon:

@@ -12,9 +12,8 @@ import numpy as np
 
 from ..config import RunConfig
 from ..method_choice import EVENT_WINDOW, TC_FRACTION, uses_cells
-from ..params import Params
+from ..params import Params, Workspace
 from ..state import SolverState
-from ..workspace import Workspace
 from .cell_loop import advance_cell_events
 from .loop import advance_events
 
