@@ -44,6 +44,7 @@ def test_pictures_at_every_interval_end_without_a_trajectory_asked_for(client, s
         assert f["particles/disks/position/value"].shape == (5, 9, 3)
 
 
+@pytest.mark.slow
 def test_frames_and_films_are_served_and_cached(client, settings):
     run_id = run(client, settings, PICTURED)
     png = client.get(f"/runs/{run_id}/frames/2.png?forces=true")
@@ -79,6 +80,7 @@ def test_clear_errors_for_what_a_run_cannot_show(client, settings):
     assert client.get(f"/runs/{'0' * 32}/frames").status_code == 404
 
 
+@pytest.mark.slow
 def test_a_running_runs_latest_frame_is_there_while_it_runs(client, settings):
     """Frames the worker has committed are served while the trajectory is still open for
     writing (SWMR), and `latest` follows them."""
@@ -155,6 +157,7 @@ def test_degenerate_crops_are_422_naming_the_size(client, settings):
             assert detail["loc"] == ["query", "x1"] and words in detail["msg"], detail
 
 
+@pytest.mark.slow
 def test_crops_differing_in_the_seventh_digit_are_two_pictures(client, settings):
     with _being_written(client, settings.data_dir, 1) as (run_id, run_dir, writer):
         a = client.get(f"/runs/{run_id}/frames/0.png?x0=0&x1=2.0000001")
@@ -165,6 +168,7 @@ def test_crops_differing_in_the_seventh_digit_are_two_pictures(client, settings)
                          "frame-00000-speed-x0.0-2.0000002.png"]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path):
     settings = Settings(data_dir=tmp_path, picture_cache_bytes=2**20)
     with TestClient(create_app(settings), base_url="http://localhost") as client:
@@ -194,6 +198,7 @@ def test_the_picture_cache_keeps_to_its_size_and_a_growing_films_newest(tmp_path
             assert "frame-00000-speed-x0.0-5.9.png" in kept
 
 
+@pytest.mark.slow
 def test_a_render_process_that_died_idle_is_replaced(client, settings):
     import multiprocessing
 

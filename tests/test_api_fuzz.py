@@ -19,15 +19,9 @@ from hypothesis import strategies as st
 
 from snoflo.service.api.main import create_app
 from snoflo.service.settings import Settings
-from snoflo.solver.config import RunConfig
 
-# A server compiles its kernels before it serves (`snoflo warmup`, the container's build).
-# Validating a config with numerics.dt = "auto" runs the isolated collision, whose first
-# compile on a cold cache (a fresh CI install) outlasts schemathesis' 10 s response timeout:
-# the fuzzing asks for no 5xx, so the kernels are compiled first, as a served machine has them.
-for _integrator in ("verlet", "snoflo1988"):
-    _auto = {"numerics": {"dt": "auto", "integrator": _integrator}}
-    assert RunConfig.model_validate(_auto).auto_step is not None
+#: servers, browsers or fuzzing in processes of their own: the full suite's (pyproject.toml)
+pytestmark = pytest.mark.slow
 
 _DATA = tempfile.mkdtemp(prefix="snoflo-fuzz-")
 # schemathesis calls the app as host "testserver"

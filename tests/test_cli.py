@@ -65,6 +65,7 @@ def test_bad_config_exits_2_naming_the_field(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_failed_run_exits_3(tmp_path):
     cfg = tmp_path / "fly.toml"
     cfg.write_text("[drive]\noverburden = 0.01\n[run]\nduration = 0.05\ninterval = 0.05\n")
@@ -88,6 +89,7 @@ def test_collide_and_calibrate_json(capsys):
     assert json.loads(capsys.readouterr().out)["k_ratio"] == pytest.approx(0.45, abs=0.003)
 
 
+@pytest.mark.slow
 def test_the_readme_main_job_runs_the_thesis_sweep(tmp_path):
     """`snoflo demo` as the README runs it (shortened runs): the table-1 sweep through the
     service, the comparison with the thesis, the table and the plots."""

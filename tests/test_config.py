@@ -110,6 +110,7 @@ def test_derived_values_are_exposed():
     assert d["stability_limit"] == pytest.approx(0.5243, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_validating_a_config_and_serving_the_api_load_no_kernel():
     code = (
         "import sys\n"

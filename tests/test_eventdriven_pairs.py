@@ -59,6 +59,7 @@ def _distances(st, prm, top0, times):
     return np.hypot(dx, ys[:, j] - ys[:, i])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("g_disks", [0.0, 9.81])
 def test_first_predicted_touch_is_the_first_overlap_of_the_flights(g_disks):
     run = {"duration": 0.01, "interval": 0.01}

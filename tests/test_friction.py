@@ -13,7 +13,7 @@ from test_storage import assert_same_run
 from snoflo.solver import RunConfig
 from snoflo.solver import records as rec
 from snoflo.solver.collision import oblique_impact
-from snoflo.solver.grains import tangential_force
+from snoflo.solver.grains import Grains, tangential_force
 from snoflo.solver.params import make_params
 from snoflo.solver.run import Simulation
 from snoflo.solver.state import initial_state
@@ -39,28 +39,8 @@ def _push(prm, fn, speed, h, steps):
     out = np.zeros((steps, 3))
     sizes = np.zeros(0)  # disks of one size
     for k in range(steps):
-        _, _, ft, lost = tangential_force(
-            tan,
-            omega,
-            alpha,
-            sizes,
-            0,
-            0,
-            1,
-            1,
-            vel,
-            acc,
-            prm,
-            top,
-            prm.k_t,
-            0.0,
-            1.0,
-            0.0,
-            fn,
-            fn,
-            h,
-            0.5 * h,
-        )
+        g = Grains(sizes, tan, omega, alpha, sizes, sizes, vel, acc, h, 0.5 * h)
+        _, _, ft, lost = tangential_force(g, 0, 0, 1, 1, prm, top, prm.k_t, 0.0, 1.0, 0.0, fn, fn)
         out[k, 0] = ft
         out[k, 1] = tan[0]
         out[k, 2] = lost
@@ -183,6 +163,7 @@ def test_a_run_that_needs_none_of_it_carries_none_of_it(tmp_path):
     assert "friction" in RunConfig.model_validate(ROUGH).canonical
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("parts", [1, 2])
 def test_resume_is_bit_identical_with_friction_and_dispersity(tmp_path, parts):
     data = {

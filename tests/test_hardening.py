@@ -177,6 +177,7 @@ EXTREMES = {
 }
 
 
+@pytest.mark.slow
 @hyp_settings(
     max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )

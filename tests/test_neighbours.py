@@ -20,6 +20,7 @@ def _partners_both_ways(st, prm, ws, i):
     return by_cells, ws.candidates[:n_all].copy()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "scene",
     [

@@ -54,6 +54,7 @@ def run_on_threads(config, threads):
     return json.loads(done.stdout)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs two cores")
 def test_one_and_two_threads_give_the_same_bits():
     config = partitioned(3)

@@ -96,6 +96,7 @@ def test_a_film_has_every_frame(run_dir, tmp_path):
         assert writer.startswith("pillow") and path == tmp_path / "run.gif" and path.exists()
 
 
+@pytest.mark.slow
 def test_render_cli_and_its_errors(run_dir, tmp_path):
     def snoflo(*args):
         return subprocess.run([sys.executable, "-m", "snoflo.service.cli", *args],

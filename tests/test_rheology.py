@@ -88,6 +88,7 @@ def dense_rows():
     return [iv["measurements"] for iv in run_config(RunConfig.model_validate(DENSE))]
 
 
+@pytest.mark.slow
 def test_mu_in_the_bulk_is_the_walls_stress_ratio(dense_rows):
     """Momentum balance: with no bulk force the shear stress is the same across the gap, so
     -sigma_xy / sigma_yy of the central layer equals the top block's S/N wherever the layer is
@@ -99,6 +100,7 @@ def test_mu_in_the_bulk_is_the_walls_stress_ratio(dense_rows):
         assert r["friction_coefficient"] == pytest.approx(r["stress_ratio"], rel=0.06), r
 
 
+@pytest.mark.slow
 def test_the_layer_carries_the_blocks_weight(dense_rows):
     """The mean sigma_yy over the run after warm-up is the overburden per unit length, P d
     (the block's weight over the cell's width), within the spread of its intervals."""

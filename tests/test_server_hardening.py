@@ -12,6 +12,9 @@ from test_service_e2e import Server, assert_same, config, undisturbed
 
 from snoflo.service.supervisor import pid_alive
 
+#: servers, browsers or fuzzing in processes of their own: the full suite's (pyproject.toml)
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture
 def server(tmp_path):
@@ -24,7 +27,6 @@ def server(tmp_path):
     s.stop()
 
 
-@pytest.mark.slow
 def test_workers_die_with_a_killed_server_and_a_restart_runs_as_many_as_asked(tmp_path):
     data = tmp_path / "data"
     first = Server(data, workers=1)

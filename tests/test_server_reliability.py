@@ -15,6 +15,9 @@ from test_service_e2e import Server
 from bench.serving import PeakMemory, memory_mb
 from snoflo.service.supervisor import pid_alive
 
+#: servers, browsers or fuzzing in processes of their own: the full suite's (pyproject.toml)
+pytestmark = pytest.mark.slow
+
 #: 11 snapshots of the nine-disk thesis scene
 PICTURED = {"run": {"duration": 0.01, "interval": 0.005, "snapshot_every": 0.001}}
 #: 600 disks in a tall cell, 11 snapshots

@@ -18,6 +18,9 @@ from snoflo.storage.checkpoint import load_latest
 from snoflo.storage.results import read_results
 from snoflo.storage.runner import run_to_directory
 
+#: servers, browsers or fuzzing in processes of their own: the full suite's (pyproject.toml)
+pytestmark = pytest.mark.slow
+
 
 class Server:
     """`snoflo serve` in a subprocess, with short leases so that lost workers show quickly."""
@@ -142,7 +145,6 @@ def test_submit_completes_with_the_right_summary(server, tmp_path):
     assert err.value.status == 422 and err.value.detail[0]["loc"] == ["body", "numerics", "dt"]
 
 
-@pytest.mark.slow
 def test_sigkill_of_a_worker_mid_run_still_ends_bit_identical(server, tmp_path):
     cfg = config()
     rid = server.client.post("/runs", json.loads(cfg.model_dump_json()))["id"]
@@ -167,7 +169,6 @@ def test_sigkill_of_a_worker_mid_run_still_ends_bit_identical(server, tmp_path):
     assert_same(server.data_dir / "runs" / rid, undisturbed(cfg, tmp_path, "ref"))
 
 
-@pytest.mark.slow
 def test_restart_with_jobs_queued_and_running_loses_none(tmp_path):
     data = tmp_path / "data"
     first = Server(data)
@@ -190,7 +191,6 @@ def test_restart_with_jobs_queued_and_running_loses_none(tmp_path):
             assert_same(data / "runs" / rid, undisturbed(cfg, tmp_path, f"ref{k}"))
 
 
-@pytest.mark.slow
 def test_cancel_then_resume_completes(server, tmp_path):
     cfg = config(duration=2.0)
     rid = server.client.post("/runs", json.loads(cfg.model_dump_json()))["id"]

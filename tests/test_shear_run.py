@@ -100,6 +100,7 @@ def test_overlap_counting_of_multi_contacts_includes_the_force_counting(short_th
         assert row["multi_overlap_time_fraction"] <= 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "numerics",
     [

@@ -137,6 +137,7 @@ def test_every_state_array_round_trips(tmp_path, extra):
     assert back.meta["wall_time"] == 1.5 and back.meta["time"] == sim.time
 
 
+@pytest.mark.slow
 def test_only_two_checkpoints_are_kept(reference):
     assert len(checkpoint_paths(reference)) == 2
 
@@ -159,6 +160,7 @@ def _kill_after_first_checkpoint(proc, run_dir, rng):
     proc.wait()
 
 
+@pytest.mark.slow
 def test_sigkill_and_resume_equals_uninterrupted(reference, tmp_path):
     cfg = tmp_path / "run.json"
     cfg.write_text(config().model_dump_json())
@@ -251,6 +253,7 @@ def test_corrupt_newest_checkpoint_falls_back_and_ends_identical(reference, tmp_
     assert_same_run(run_dir, reference)
 
 
+@pytest.mark.slow
 def test_extending_a_finished_run_equals_the_longer_run(tmp_path):
     short, long_ = tmp_path / "short", tmp_path / "long"
     run_to_directory(config(duration=0.2), short)
@@ -319,6 +322,7 @@ def test_a_directory_of_checkpoint_format_2_extends_bit_for_bit(tmp_path):
         assert "profiles" not in f  # the rows are the results file's now
 
 
+@pytest.mark.slow
 def test_a_checkpoint_counting_rows_the_results_file_lost_is_passed_over(tmp_path):
     """The newest checkpoint counts two intervals; a results file cut back to one row makes
     it unusable (named), and the run resumes from the older one and ends the same."""
@@ -413,6 +417,7 @@ def test_h5md_snapshots_open_in_mdanalysis(reference):
     np.testing.assert_allclose(pos[-1][:, :2], final_state(reference).pos * 1e9, rtol=1e-15)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene", [{}, {"width": 20, "rows": 10, "cols": 20}], ids=["9", "200"])
 def test_the_output_estimate_is_near_the_files_a_run_writes(tmp_path, scene):
     """The admission check's bytes by file (service.api.convert) against a run's files: a

@@ -3,6 +3,7 @@ intervals' scatter."""
 
 import math
 
+import pytest
 from conftest import thesis
 
 from snoflo.solver import run_config
@@ -23,6 +24,7 @@ def separated(low, high, name):
     return m2 - m1 > 3 * math.hypot(e1, e2)
 
 
+@pytest.mark.slow
 def test_trends_from_2_to_40_kpa():
     light, heavy = campaign(2000), campaign(40000)
     assert separated(heavy, light, "stress_ratio")

@@ -120,6 +120,7 @@ def test_bad_step_settings_are_refused_with_the_reason(numerics, message):
         thesis(numerics=numerics)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tolerance", [1e-4, 1e-2])
 @pytest.mark.parametrize("restitution", [0.45, 0.7, 0.835])
 @pytest.mark.parametrize(
@@ -138,6 +139,7 @@ def test_the_estimate_is_the_step_or_one_grid_step_finer(tolerance, restitution,
     assert exact / NEXT * (1 - 1e-9) <= estimated <= exact * (1 + 1e-9)
 
 
+@pytest.mark.slow
 def test_validating_a_config_runs_nothing_compiled():
     check = (
         "import sys\n"

@@ -130,6 +130,7 @@ POLY = {"scene": {"polydispersity": 0.2, "width": 8, "rows": 4, "cols": 6},
         "drive": {"overburden": 15000}}  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_polydisperse_runs_snapshots_carry_the_diameters(run_dir, tmp_path):
     """The diameters, fixed in time, beside the species; read by h5py, pyh5md and the
     renderer; kept through a resume; absent when the disks are all of one size."""

@@ -155,6 +155,7 @@ def _same_order(values, points):
                 assert ys[i] < ys[j], (values, ys)
 
 
+@pytest.mark.slow
 def test_run_plots_show_each_completed_interval(client, settings):
     run_id = client.post("/runs", json=SHORT).json()["id"]
     assert client.get(f"/runs/{run_id}/plots/stress_ratio.svg").status_code == 409
@@ -198,6 +199,7 @@ def test_sweep_plots_show_each_run_and_the_thesis_beside(client, settings):
     assert client.get(f"/sweeps/{'0' * 32}/plots/stress_ratio.svg").status_code == 404
 
 
+@pytest.mark.slow
 def test_a_rheology_runs_plots_and_the_names_it_shares(client, settings):
     rough = {
         "scene": {"width": 8, "rows": 12, "cols": 6},

@@ -17,6 +17,9 @@ from snoflo.service.demo import sweep_request
 from snoflo.service.thesis import thesis_table, thesis_value
 from snoflo.solver.config import RunConfig
 
+#: servers, browsers or fuzzing in processes of their own: the full suite's (pyproject.toml)
+pytestmark = pytest.mark.slow
+
 TOKEN = "s3cret-token"
 TIMEOUT_MS = 120_000
 
