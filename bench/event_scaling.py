@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
+from bench.output import machine
 from snoflo.solver import RunConfig, method_choice
 from snoflo.solver.run import Simulation
 
@@ -142,13 +141,7 @@ def main(argv=None) -> None:
                 f"{r['bytes_per_disk']:6.0f} B/disk",
                 flush=True,
             )
-    doc = {
-        "benchmark": "event_scaling",
-        "machine": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
-        "guard": GUARD,
-        "results": results,
-    }
+    doc = {"benchmark": "event_scaling", **machine(), "guard": GUARD, "results": results}
     (out / "event_scaling.json").write_text(json.dumps(doc, indent=2))
     plot(doc, out)
 

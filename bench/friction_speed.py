@@ -21,6 +21,7 @@ import importlib.util
 import json
 from pathlib import Path
 
+from bench.output import save_figure
 from bench.rounds import keep_best
 
 #: rows, cols, width; a polydisperse cell of the same width holds width / 1.2 columns
@@ -109,9 +110,7 @@ def chart(results: list[dict], peer: list[dict], path: Path) -> None:
     ax.set_ylabel("particle-steps per second, 1 core")
     ax.set_title("The cost of friction and dispersity")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv=None) -> None:

@@ -19,10 +19,9 @@ import argparse
 import csv
 import json
 import math
-import os
-import platform
 from pathlib import Path
 
+from bench.output import machine
 from snoflo.solver import RunConfig
 from snoflo.solver.run import Simulation
 from snoflo.solver.summary import mean_and_error
@@ -189,8 +188,7 @@ def main(argv=None) -> None:
         r["thesis"] = thesis.get((load, speed))
     doc = {
         "benchmark": "methods",
-        "machine": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
+        **machine(),
         "duration": args.duration,
         "seeds": args.seeds,
         "results": results,

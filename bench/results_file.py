@@ -20,6 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from bench.output import save_figure
 from snoflo.solver.outputs import PROFILES
 from snoflo.storage.atomic import atomic_path
 from snoflo.storage.results import INTERVAL_COLUMNS, ResultsFile
@@ -156,9 +157,7 @@ def chart(doc: dict, path: Path) -> None:
     ax.set_ylabel("results-file cost per interval [s]")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv=None) -> None:

@@ -27,6 +27,8 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from bench.output import save_figure
+
 SPEEDS_D_PER_S = (300, 500, 800, 1200, 1700, 2500, 3500, 5000, 7000, 10000)
 FRICTIONS = (0.4, 0.0)
 GAP_D = 22.0  # the gap a 24-row cell settles to under 2 kPa, for the strain only [d]
@@ -190,9 +192,7 @@ def chart(doc: dict, path: Path) -> None:
         ax.set_ylabel(label)
         ax.legend(fontsize=8)
     fig.suptitle("Plane shear, +-20 % disks, 2 kPa, central layer (5 d from each wall)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv=None) -> None:

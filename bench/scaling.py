@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from bench.lammps_peer import WARM_STEPS, timed_steps
+from bench.output import save_figure
 from bench.rounds import keep_best
 
 SIZES = [
@@ -143,9 +144,7 @@ def chart(results: list[dict], lammps: list[dict], path: Path) -> None:
     ax.set_ylim(0, None)
     ax.legend(fontsize=8)
     ax.set_title("Scaling: 10 rows, 5000 d/s, 15 kPa")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv=None) -> None:

@@ -19,12 +19,11 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import os
-import platform
 import tempfile
 import time
 from pathlib import Path
 
+from bench.output import machine
 from bench.rounds import keep_best
 from snoflo.solver import RunConfig, run_config
 
@@ -165,8 +164,7 @@ def main(argv=None) -> None:
         print(f"LAMMPS    {r['overburden_pa']:6.0f} Pa  {r['wall_per_simulated_s']:6.3f} s/s")
     doc = {
         "benchmark": "solver_speed",
-        "machine": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
+        **machine(),
         "rounds": args.rounds,
         "results": results,
         "peers": peers,

@@ -19,10 +19,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 from pathlib import Path
 
+from bench.output import machine
 from snoflo.solver import RunConfig
 from snoflo.solver.run import Simulation
 from snoflo.solver.summary import mean_and_error
@@ -141,8 +140,7 @@ def main(argv=None) -> None:
                 )
     doc = {
         "benchmark": "stiffness",
-        "machine": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
+        **machine(),
         "load_pa": LOAD,
         "duration": args.duration,
         "seeds": args.seeds,

@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
+from bench.output import machine
 from snoflo.solver import RunConfig
 from snoflo.solver.method_choice import AUTO_LOAD_NUMBER
 from snoflo.solver.run import Simulation
@@ -84,8 +83,7 @@ def main(argv=None) -> None:
         )
     doc = {
         "benchmark": "throws",
-        "machine": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
+        **machine(),
         "load_pa": LOAD,
         "seeds": args.seeds,
         "auto_load_number": AUTO_LOAD_NUMBER,

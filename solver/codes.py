@@ -3,24 +3,32 @@
 Plain Python (no Numba): the config, the failure messages and the kernels share these.
 """
 
-#: contact laws (numerics.contact_law): the code of each, whose force, stored energy and
-#: unloading line are solver.contact's, and what the config says of it
-LAW_WALTON_BRAUN = 0
-LAW_SNOFLO1988 = 1
-CONTACT_LAWS = {"walton_braun": LAW_WALTON_BRAUN, "snoflo1988": LAW_SNOFLO1988}
-LAW_DESCRIPTIONS = {
-    "walton_braun": "the documented Walton-Braun hysteretic spring",
-    "snoflo1988": "the rule the thesis's program ran",
+from typing import NamedTuple
+
+
+class Choice(NamedTuple):
+    """One choice of a config field the kernels branch on: its code, and what it is."""
+
+    code: int
+    description: str
+
+
+#: contact laws (numerics.contact_law), each one entry; its force, stored energy and
+#: unloading line are solver.contact's
+CONTACT_LAWS = {
+    "walton_braun": Choice(0, "the documented Walton-Braun hysteretic spring"),
+    "snoflo1988": Choice(1, "the rule the thesis's program ran"),
 }
+LAW_WALTON_BRAUN = CONTACT_LAWS["walton_braun"].code
+LAW_SNOFLO1988 = CONTACT_LAWS["snoflo1988"].code
 
 #: integrators (numerics.integrator)
-INT_VERLET = 0
-INT_SNOFLO1988 = 1
-INTEGRATORS = {"verlet": INT_VERLET, "snoflo1988": INT_SNOFLO1988}
-INTEGRATOR_DESCRIPTIONS = {
-    "verlet": "velocity Verlet",
-    "snoflo1988": "the thesis's x += v dt + a dt^2/2, v += a dt",
+INTEGRATORS = {
+    "verlet": Choice(0, "velocity Verlet"),
+    "snoflo1988": Choice(1, "the thesis's x += v dt + a dt^2/2, v += a dt"),
 }
+INT_VERLET = INTEGRATORS["verlet"].code
+INT_SNOFLO1988 = INTEGRATORS["snoflo1988"].code
 
 #: kernel exit status
 OK = 0

@@ -18,7 +18,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from .codes import CONTACT_LAWS, INTEGRATOR_DESCRIPTIONS, INTEGRATORS, LAW_DESCRIPTIONS
+from .codes import CONTACT_LAWS, INTEGRATORS, Choice
 
 MAX_PARTITIONS = 64
 #: default k_t / K1: 2/7, the ratio Silbert et al., Phys. Rev. E 64, 051302 (2001) use with
@@ -35,9 +35,9 @@ DEFAULT_MAX_ELASTIC_FRACTION = 0.35
 DEFAULT_MAX_COLLISION_RATE = 0.5
 
 
-def _choices(descriptions: dict[str, str]) -> str:
+def _choices(choices: dict[str, Choice]) -> str:
     """A field's description listing its choices: "'a': what a is; 'b': ..."."""
-    return "; ".join(f"{name!r}: {text}" for name, text in descriptions.items())
+    return "; ".join(f"{name!r}: {c.description}" for name, c in choices.items())
 
 
 def one_line(err: ValueError) -> str:
@@ -225,10 +225,10 @@ class NumericsConfig(Section):
         f"isolated collision at any touch phase, default {DEFAULT_TOLERANCE:g} [-]",
     )
     integrator: Literal[tuple(INTEGRATORS)] = Field(  # type: ignore[valid-type]
-        "verlet", description=_choices(INTEGRATOR_DESCRIPTIONS)
+        "verlet", description=_choices(INTEGRATORS)
     )
     contact_law: Literal[tuple(CONTACT_LAWS)] = Field(  # type: ignore[valid-type]
-        "walton_braun", description=_choices(LAW_DESCRIPTIONS)
+        "walton_braun", description=_choices(CONTACT_LAWS)
     )
     free_flight: bool = Field(True, description="jump across stretches with no overlapping pair")
     check_stability: bool = Field(
