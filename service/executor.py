@@ -18,7 +18,7 @@ from snoflo.solver.config import RunConfig
 from snoflo.solver.failures import SolverFailure
 from snoflo.storage.checkpoint import checkpoint_paths
 from snoflo.storage.rundir import read_config
-from snoflo.storage.runner import resume_directory, run_to_directory
+from snoflo.storage.runner import OriginError, resume_directory, run_to_directory
 
 from .jobs import JobStatus, config_from_row
 from .registry import Report
@@ -136,7 +136,7 @@ def run_leased(registry, settings, owner: str, row: dict, stopping: threading.Ev
     error: str | None = None
     try:
         execute(config, registry.run_dir(run_id), progress.update)
-    except SolverFailure as failure:
+    except (SolverFailure, OriginError) as failure:
         outcome, error = JobStatus.failed, str(failure)
     except Interrupted as stop:
         if stop.reason == "cancel":

@@ -388,6 +388,7 @@ ADDED_OPTIONAL = {
     ("numerics", "method"): "soft",
     ("numerics", "max_elastic_fraction"): None,
     ("numerics", "max_collision_rate"): None,
+    ("run", "start_from"): None,
 }
 
 

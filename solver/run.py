@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -24,7 +23,7 @@ from .measure import elastic_energy, interval_measurements, interval_profiles, k
 from .params import Params, make_params, make_workspace
 from .rheology import central_layer
 from .schedule import Boundary, schedule
-from .state import SolverState, initial_state, soft_state
+from .state import RunRecord, SolverState, initial_state, soft_state
 
 #: most steps and jumps per kernel call of the soft method
 EVENTS_PER_CALL = 500_000
@@ -55,18 +54,6 @@ def _grown(state: SolverState) -> SolverState:
     if state.has("pair_tan"):
         grown = grown._replace(pair_tan=pad(state.pair_tan))
     return grown
-
-
-@dataclass
-class RunRecord:
-    """What a run has produced so far, beside its state arrays."""
-
-    intervals: list = field(default_factory=list)  #: completed {'measurements', 'profiles'}
-    interval_start: float = 0.0  #: start of the open interval [s]
-    start_energy: tuple = (0.0, 0.0)  #: (kinetic, elastic) at its start [J]
-    #: with numerics.method = "auto": when and why the event-driven method handed over to
-    #: the soft one ({'time' [s], 'cause', 'reason'}), None while it has not
-    handover: dict | None = None
 
 
 BoundaryFn = Callable[["Simulation", Boundary], None]

@@ -291,6 +291,18 @@ class NumericsConfig(Section):
         return self
 
 
+class StartFrom(Section):
+    """Another run's state a run starts from: its disks, its top block and its contacts."""
+
+    run: str = Field(
+        min_length=1,
+        max_length=4096,
+        description="the run's id (beside this run's directory, as the service keeps them) or "
+        "its directory",
+    )
+    time: float = Field(ge=0.0, le=1e4, description="the time of the checkpoint taken [s]")
+
+
 class RunOptions(Section):
     """How long, how averaged, how seeded."""
 
@@ -326,4 +338,10 @@ class RunOptions(Section):
     )
     wall_exclusion_d: float = Field(
         5.0, ge=0.0, le=1e4, description="layer next to each wall left out of the central layer [d]"
+    )
+    start_from: StartFrom | None = Field(
+        None,
+        description="start from the disks, the block and the contact history of another "
+        "run's checkpoint (of the same scene, particles and numerics), with this run's drive "
+        "and duration; its clock, sums and profiles start at t = 0 (default: the lattice)",
     )

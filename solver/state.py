@@ -1,12 +1,14 @@
 """The solver's state record: every array the time loop changes.
 
 `SolverState` is exactly what a checkpoint stores, and a run continued from it equals the
-uninterrupted run bit for bit. Scalars live in one-element records (solver.records), so the
+uninterrupted run bit for bit; `RunRecord` is what the run has produced beside it (a
+checkpoint stores its head). Scalars live in one-element records (solver.records), so the
 kernels and storage name every field they use.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -78,6 +80,18 @@ class SolverState(NamedTuple):
     def n_pairs(self) -> int:
         """Live length of the pair list [-]."""
         return int(self.counters[0]["n_pairs"])
+
+
+@dataclass
+class RunRecord:
+    """What a run has produced so far, beside its state arrays."""
+
+    intervals: list = field(default_factory=list)  #: completed {'measurements', 'profiles'}
+    interval_start: float = 0.0  #: start of the open interval [s]
+    start_energy: tuple = (0.0, 0.0)  #: (kinetic, elastic) at its start [J]
+    #: with numerics.method = "auto": when and why the event-driven method handed over to
+    #: the soft one ({'time' [s], 'cause', 'reason'}), None while it has not
+    handover: dict | None = None
 
 
 def empty_history(n_pairs: int) -> np.ndarray:
@@ -199,6 +213,44 @@ def initial_state(config: RunConfig) -> SolverState:
     if config.starts_event_driven:
         state = event_driven_state(state)
     return state
+
+
+#: the sections a run started from another run's state shares with it
+STARTED_SHARES = ("scene", "particles", "numerics")
+
+
+def started_from(config: RunConfig, origin_config: RunConfig, origin: SolverState) -> SolverState:
+    """The state a run of `config` starts from when it takes the state `origin` of a run of
+    `origin_config` (run.start_from): the disks, the top block, the pair list and the
+    contact history as they are; the clock, the counters, the sums and the profiles anew at
+    t = 0; the top block's acceleration from its force under this drive's load; and, for
+    hard disks, no collision remembered. ValueError if the two configs differ in a section
+    of STARTED_SHARES (naming the first field)."""
+    for section in STARTED_SHARES:
+        mine = getattr(config, section).model_dump()
+        theirs = getattr(origin_config, section).model_dump()
+        for name, value in mine.items():
+            if theirs[name] != value:
+                raise ValueError(
+                    f"run.start_from: {section}.{name} is {value!r} here and "
+                    f"{theirs[name]!r} in the run started from; a run starts only from a run of "
+                    f"the same {', '.join(STARTED_SHARES)}"
+                )
+    fresh = initial_state(config)
+    top = origin.top.copy()
+    top["ay"] = top["fy"] / config.top_mass - config.drive.gravity
+    counters = fresh.counters.copy()
+    counters["overlaps"] = origin.counters["overlaps"]
+    counters["n_pairs"] = origin.counters["n_pairs"]
+    state = origin._replace(
+        top=top,
+        clock=fresh.clock,
+        counters=counters,
+        sums=fresh.sums,
+        profile=fresh.profile,
+        rheo=fresh.rheo,
+    )
+    return event_driven_state(state) if origin.event_driven else state
 
 
 def event_driven_state(state: SolverState) -> SolverState:

@@ -32,8 +32,7 @@ import h5py
 import numpy as np
 
 from snoflo.solver.outputs import UNRECORDED_KERNEL_VERSION
-from snoflo.solver.run import RunRecord
-from snoflo.solver.state import SolverState
+from snoflo.solver.state import RunRecord, SolverState
 
 from .atomic import atomic_path
 from .migrate import state_of_any_format
@@ -218,3 +217,23 @@ def load_latest(run_dir: Path) -> Checkpoint | None:
     if failures:
         raise RuntimeError(f"no usable checkpoint in {run_dir}: " + "; ".join(failures))
     return None
+
+
+def load_at(run_dir: Path, time: float) -> Checkpoint:
+    """The checkpoint of `run_dir` at simulated time `time` [s] (to 1e-9 of a second: the
+    times are a schedule's sums); ValueError naming the times it holds if none is there
+    (the message names no directory: the service shows it to clients)."""
+    held = []
+    results = _Results(run_dir)
+    for _, path in checkpoint_paths(run_dir):
+        try:
+            ckpt = _read(path, results)
+        except DAMAGE as err:
+            held.append(f"{path.name} unusable ({type(err).__name__})")
+            continue
+        t = float(ckpt.meta["time"])
+        if abs(t - time) <= 1e-9 * max(1.0, abs(time)):
+            return ckpt
+        held.append(f"t = {t:.9g} s")
+    listed = ", ".join(held) if held else "none"
+    raise ValueError(f"no checkpoint at t = {time:g} s (it holds: {listed})")

@@ -205,7 +205,7 @@ def read_results(run_dir: Path) -> dict:
     with h5py.File(path, "r", locking=False) as f:
         meta = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
         n = int(meta.get("committed_intervals", len(f["intervals"]["t_start"])))
-        for key in ("config", "time_step", "handover"):
+        for key in ("config", "time_step", "handover", "origin"):
             if key in meta:
                 meta[key] = json.loads(meta[key])
         held = set(f["intervals"])

@@ -20,16 +20,60 @@ from snoflo.solver.failures import SolverFailure
 from snoflo.solver.measure import profile_centres
 from snoflo.solver.run import ProgressFn, Simulation
 from snoflo.solver.schedule import Boundary
+from snoflo.solver.state import started_from
 
 from .background import OrderedWriter
-from .checkpoint import CheckpointWriter, checkpoint_paths, load_latest, record_head
+from .checkpoint import CheckpointWriter, checkpoint_paths, load_at, load_latest, record_head
 from .results import ResultsFile
-from .rundir import package_version, read_config, write_config
+from .rundir import CONFIG_NAME, package_version, read_config, write_config
 from .trajectory import Layout, Snapshot, TrajectoryWriter, wall_positions
 
 
 class RunDirectoryError(ValueError):
     """The directory cannot take this run (another config's checkpoints, nothing to resume)."""
+
+
+class OriginError(RunDirectoryError):
+    """The run a config starts from (run.start_from) is not there, holds no checkpoint at
+    that time, or is of another scene; the message names no directory."""
+
+
+def origin_directory(config: RunConfig, run_dir: Path) -> Path:
+    """The directory of the run `config` starts from (run.start_from.run): a run of that id
+    beside `run_dir`, as the service keeps its runs, or else that directory itself."""
+    spec = config.run.start_from
+    if spec is None:
+        raise ValueError("the config starts from the lattice")
+    for candidate in (Path(run_dir).parent / spec.run, Path(spec.run)):
+        if (candidate / CONFIG_NAME).is_file() and candidate.resolve() != Path(run_dir).resolve():
+            return candidate
+    raise OriginError(f"run.start_from: no run {spec.run!r} to start from")
+
+
+def started_simulation(config: RunConfig, run_dir: Path) -> tuple[Simulation, dict]:
+    """The Simulation of `config` started from the checkpoint its run.start_from names, and
+    what the run records of its origin (directory, config hash, checkpoint time and
+    checksum)."""
+    spec = config.run.start_from
+    assert spec is not None
+    origin = origin_directory(config, run_dir)
+    origin_config = read_config(origin)
+    try:
+        ckpt = load_at(origin, spec.time)
+    except ValueError as err:
+        raise OriginError(f"run.start_from: run {spec.run!r} has {err}") from None
+    try:
+        state = started_from(config, origin_config, ckpt.state)
+    except ValueError as err:
+        raise OriginError(str(err)) from None
+    record = {
+        "run": spec.run,
+        "directory": str(origin.resolve()),
+        "config_hash": origin_config.content_hash(),
+        "time": float(ckpt.meta["time"]),
+        "checkpoint": ckpt.path.name,
+    }
+    return Simulation(config, state), record
 
 
 class _DirectoryRun:
@@ -42,7 +86,14 @@ class _DirectoryRun:
         ckpt = load_latest(run_dir) if resume else None
         if ckpt is not None and ckpt.meta["trajectory_hash"] != config.trajectory_hash():
             raise RunDirectoryError(f"{run_dir} holds checkpoints of another config")
-        self.sim = Simulation(config, ckpt.state, ckpt.record) if ckpt else Simulation(config)
+        self.origin: dict | None = None
+        if ckpt is not None:
+            self.sim = Simulation(config, ckpt.state, ckpt.record)
+            self.origin = ckpt.meta.get("origin")
+        elif config.run.start_from is not None:
+            self.sim, self.origin = started_simulation(config, run_dir)
+        else:
+            self.sim = Simulation(config)
         self.wall_before = ckpt.meta["wall_time"] if ckpt else 0.0
         self.started = time.perf_counter()
         self.checkpoints = CheckpointWriter(run_dir)
@@ -65,6 +116,7 @@ class _DirectoryRun:
         handover = self.sim.record.handover
         return {
             **({"handover": handover} if handover else {}),
+            **({"origin": self.origin} if self.origin else {}),
             "config": self.config_json,
             "config_hash": self.config.content_hash(),
             "version": package_version(),
@@ -142,6 +194,7 @@ class _DirectoryRun:
                     "version": package_version(),
                     "wall_time": self.wall_time(),
                     "snapshot_frames": self.frames,
+                    **({"origin": self.origin} if self.origin else {}),
                 },
             )
 

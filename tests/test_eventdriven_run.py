@@ -15,8 +15,8 @@ from snoflo.solver.config import RunConfig
 from snoflo.solver.eventdriven.method import make_calendar
 from snoflo.solver.failures import SolverFailure
 from snoflo.solver.method_choice import AUTO_LOAD_NUMBER
-from snoflo.solver.run import RunRecord, Simulation
-from snoflo.solver.state import state_from_arrays
+from snoflo.solver.run import Simulation
+from snoflo.solver.state import RunRecord, state_from_arrays
 from snoflo.solver.summary import summarize, to_json
 from snoflo.storage.checkpoint import load_latest
 from snoflo.storage.runner import run_to_directory

@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 from fastapi import HTTPException, status
 
 from snoflo.solver.config import RunConfig
 from snoflo.solver.outputs import RHEOLOGY_MEASUREMENTS, profile_names
+from snoflo.solver.state import started_from
+from snoflo.storage.checkpoint import load_at
 from snoflo.storage.results import INTERVAL_COLUMNS
 from snoflo.storage.trajectory import chunk_frames
 
-from ..registry import QueueFull
+from ..jobs import config_from_row
+from ..registry import QueueFull, Registry
 from ..settings import Settings
+from .deps import RUN_ID
 from .errors import unprocessable
 from .schemas import Estimate, RunPublic
 
@@ -151,6 +156,26 @@ def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Est
     cost = estimate(config)
     admit_cost(cost, settings, loc)
     return cost
+
+
+def admit_origin(config: RunConfig, registry: Registry, loc: list | None = None) -> None:
+    """Refuse a run.start_from this service cannot start from (422): it takes a run of its
+    own, by id, with a checkpoint at that time, of the same scene, particles and numerics."""
+    spec = config.run.start_from
+    if spec is None:
+        return
+    where = ["body", *(loc or []), "run", "start_from"]
+    row = registry.get(spec.run) if re.fullmatch(RUN_ID, spec.run) else None
+    if row is None:
+        raise unprocessable([*where, "run"], f"no run {spec.run!r} on this service to start from")
+    try:
+        origin = load_at(registry.run_dir(spec.run), spec.time)
+    except ValueError as err:
+        raise unprocessable([*where, "time"], f"run {spec.run} has {err}") from None
+    try:
+        started_from(config, config_from_row(row), origin.state)
+    except ValueError as err:
+        raise unprocessable(where, str(err).removeprefix("run.start_from: ")) from None
 
 
 def admit_cost(cost: Estimate, settings: Settings, loc: list) -> None:

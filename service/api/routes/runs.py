@@ -16,7 +16,7 @@ from snoflo.storage.summary import load_summary
 from ...jobs import RESUMABLE, JobStatus, config_from_row
 from ...registry import QueueFull, Submission
 from ..bodies import RunConfigBody
-from ..convert import admit, queue_full, run_public
+from ..convert import admit, admit_origin, queue_full, run_public
 from ..deps import Mutating, RegistryDep, RunId, SettingsDep
 from ..errors import unprocessable
 from ..schemas import ResumeRequest, RunCreated, RunPublic, RunsPublic
@@ -46,6 +46,7 @@ def submit_run(
     The response carries the run's estimate: wall time, memory and output; a config whose
     estimate passes the service's caps is refused (422) with it."""
     cost = admit(config, settings)
+    admit_origin(config, registry)
     try:
         row, created = registry.submit(
             Submission(canonical_json(config), config.content_hash(), config.run.duration),

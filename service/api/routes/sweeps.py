@@ -14,7 +14,7 @@ from ...registry import QueueFull, Submission
 from ...sweeps import expand, table_rows, to_csv, to_markdown, with_summaries
 from ...thesis import beside, matching_table
 from ..bodies import SweepBody
-from ..convert import admit, admit_cost, queue_full, run_public, total
+from ..convert import admit, admit_cost, admit_origin, queue_full, run_public, total
 from ..deps import Mutating, RegistryDep, SettingsDep, SweepId
 from ..errors import unprocessable
 from ..schemas import SweepCreated, SweepPublic, SweepsPublic, SweepSummary
@@ -39,6 +39,8 @@ def submit_sweep(body: SweepBody, registry: RegistryDep, settings: SettingsDep) 
     except ValueError as err:
         raise unprocessable(["body", "vary"], str(err)) from None
     costs = [admit(config, settings, ["vary", str(k)]) for k, (_, config) in enumerate(combos)]
+    for k, (_, config) in enumerate(combos):
+        admit_origin(config, registry, ["vary", str(k)])
     cost = total(costs)
     admit_cost(cost, settings, ["vary"])
     try:
