@@ -178,3 +178,25 @@ def test_the_service_starts_runs_from_its_own_runs_only(client, settings):
     wider["scene"] = {"width": 6}
     answer = client.post("/sweeps", json={"base": wider, "vary": {"run.seed": [1]}})
     assert answer.status_code == 422 and "scene.width is 6 here" in answer.text
+
+
+def test_hard_disks_start_from_a_hard_disk_run_with_no_collision_remembered(tmp_path):
+    prepare = {
+        "scene": {"jitter": 0.01},
+        "drive": {"overburden": 2000, "shear_speed_d_per_s": 10_000},
+        "numerics": {"method": "event_driven"},
+        "run": {"duration": 0.02, "interval": 0.01},
+    }
+    run_to_directory(RunConfig.model_validate(prepare), tmp_path / "hard")
+    origin = load_at(tmp_path / "hard", 0.02).state
+    assert origin.event_driven and np.isfinite(origin.last_collision).any()
+    faster = {**prepare, "drive": {"overburden": 2000, "shear_speed_d_per_s": 12_000},
+              "run": {**prepare["run"], "start_from": {"run": "hard", "time": 0.02}}}  # fmt: skip
+    config = RunConfig.model_validate(faster)
+    sim, _ = started_simulation(config, tmp_path / "faster")
+    assert sim.state.event_driven and np.all(sim.state.last_collision == -np.inf)
+    assert sim.state.guard[0]["collisions"] == 0
+    np.testing.assert_array_equal(sim.state.pos, origin.pos)
+    run_to_directory(config, tmp_path / "faster")
+    rows = read_results(tmp_path / "faster")["intervals"]
+    assert len(rows) == 2 and all(r["event_driven_fraction"] == 1.0 for r in rows)
