@@ -17,7 +17,7 @@ from .codes import (
     OK,
 )
 from .freeflight import image_safe_limit, time_to_contact
-from .grains import has
+from .grains import has, radius_of
 from .integrate import fly
 from .jit import inlined, internal, kernel, unit
 from .neighbours import rebuild_list
@@ -87,17 +87,43 @@ def add_moments(q, vx, vy, weight):
     q.vy2 += vy * vy * weight
 
 
-@kernel
-def sample_profile(pos, vel, profile, weight, bin_h, h, g_d):
-    """Add every disk's velocity moments, weighted by `weight` [s], to its y bin, where it
-    is after a flight of h [s] under gravity g_d [m/s^2] (h = 0: where it is)."""
+@inlined
+def _area_below(u, r):
+    """Area of a disk of radius r [m] below the chord u r above its centre [m^2], u clipped
+    to [-1, 1]."""
+    if u <= -1.0:
+        return 0.0
+    if u >= 1.0:
+        return math.pi * r * r
+    return r * r * (u * math.sqrt(1.0 - u * u) + math.asin(u) + 0.5 * math.pi)
+
+
+@inlined
+def add_disk(profile, y, r, vx, vy, weight, bin_h):
+    """Add a disk centred at height y [m], of radius r [m], weighted by `weight` [s], to the
+    records.PROFILE bins: its velocity moments to the bin of its centre, its area cut by the
+    bins' edges to every bin it spans (what lies outside the bins is left out)."""
     n_bins = profile.shape[0]
+    b = int(y / bin_h)
+    if 0 <= b < n_bins:
+        add_moments(profile[b], vx, vy, weight)
+    first = max(int(math.floor((y - r) / bin_h)), 0)
+    last = min(int(math.floor((y + r) / bin_h)), n_bins - 1)
+    below = _area_below((first * bin_h - y) / r, r)
+    for k in range(first, last + 1):
+        up_to = _area_below(((k + 1) * bin_h - y) / r, r)
+        profile[k].area += (up_to - below) * weight
+        below = up_to
+
+
+@kernel
+def sample_profile(pos, vel, radius, profile, weight, bin_h, h, g_d, d):
+    """Add every disk (radii `radius`, or all d / 2 [m]) to the y bins, weighted by `weight`
+    [s], where it is after a flight of h [s] under gravity g_d [m/s^2] (h = 0: where it is)."""
     for i in range(pos.shape[0]):
         vy = vel[i, 1] - g_d * h
-        b = int((pos[i, 1] + (vel[i, 1] - 0.5 * g_d * h) * h) / bin_h)
-        if b < 0 or b >= n_bins:
-            continue
-        add_moments(profile[b], vel[i, 0], vy, weight)
+        y = pos[i, 1] + (vel[i, 1] - 0.5 * g_d * h) * h
+        add_disk(profile, y, radius_of(radius, i, d), vel[i, 0], vy, weight, bin_h)
 
 
 @inlined
@@ -110,7 +136,7 @@ def finish_event(st, prm, ws, info, t, h, t_end):
     clock.t = t_new
     if t_new - clock.profile_t >= prm.profile_dt:
         weight = t_new - clock.profile_t
-        sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h, 0.0, 0.0)
+        sample_profile(st.pos, st.vel, st.radius, st.profile, weight, prm.bin_h, 0.0, 0.0, prm.d)
         if has(st.rheo):
             sample_rheology(st.rheo, st, prm, weight)
         st.sums[0].profile_t += weight

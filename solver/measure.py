@@ -97,9 +97,10 @@ def profile_centres(n_bins: int, prm: Params) -> np.ndarray:
 
 
 def interval_profiles(profile: np.ndarray, prm: Params, sample_time: float) -> dict:
-    """y-profiles: bin centre [d], solid (area) fraction, mean vx [m/s], granular temperature
-    T = (<vx^2> - <vx>^2 + <vy^2> - <vy>^2) / 2 [m^2/s^2]; NaN where no disk was seen."""
-    d = prm.d
+    """y-profiles: bin centre [d], solid fraction (the area of the disks within each bin over
+    the bin's, each disk cut by the bins' edges), mean vx [m/s] and granular temperature
+    T = (<vx^2> - <vx>^2 + <vy^2> - <vy>^2) / 2 [m^2/s^2] of the disks centred in the bin;
+    NaN where no disk was seen."""
     bin_h = prm.bin_h
     n_bins = profile.shape[0]
     count = profile["count"]
@@ -107,9 +108,8 @@ def interval_profiles(profile: np.ndarray, prm: Params, sample_time: float) -> d
         mean_vx = profile["vx"] / count
         mean_vy = profile["vy"] / count
         temp = 0.5 * (profile["vx2"] / count - mean_vx**2 + profile["vy2"] / count - mean_vy**2)
-    disk_area = math.pi * d * d / 4.0
     solid = (
-        count / sample_time * disk_area / (bin_h * prm.period)
+        profile["area"] / (sample_time * bin_h * prm.period)
         if sample_time > 0
         else count * math.nan
     )

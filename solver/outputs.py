@@ -75,7 +75,7 @@ QUANTITIES = (
     _q("friction_coefficient", "μ = -σxy/σyy", "", "interval", "rheology",
        "shear over normal stress, central layer"),
     _q("solid_fraction", "solid fraction", "", "interval", "rheology",
-       "area fraction of the central layer"),
+       "area fraction of the central layer, the disks cut by its edges"),
     _q("coordination_number", "coordination number", "", "interval", "rheology",
        "contacts per disk, central layer"),
     _q("sliding_fraction", "sliding contacts", "", "interval", "rheology",
@@ -85,7 +85,8 @@ QUANTITIES = (
     _q("granular_temperature", "granular temperature", "m²/s²", "interval", "rheology",
        "(var vx + var vy) / 2 about each bin's mean flow, mass-weighted, central layer"),
     # the y-profiles of one interval, each (bins,)
-    _q("solid_fraction", "solid fraction", "", "profile", "run", "area fraction per bin"),
+    _q("solid_fraction", "solid fraction", "", "profile", "run",
+       "area fraction per bin, the disks cut by its edges"),
     _q("mean_vx", "mean vx", "m/s", "profile", "run", "mean x velocity per bin"),
     _q("granular_temperature", "granular temperature", "m²/s²", "profile", "run",
        "(var vx + var vy) / 2 per bin"),
@@ -116,8 +117,10 @@ RHEOLOGY_PROFILES = _names("profile", "rheology")
 #: the bits some config computes, so that a run resumed across such a change shows which
 #: version computed each interval (rows that lack it were computed by version 1). Version 2:
 #: the event-driven method's prediction horizon; 3: event-driven scenes from five diameters
-#: wide predict in cells (solver.eventdriven.cell_loop)
-KERNEL_VERSION = 3
+#: wide predict in cells (solver.eventdriven.cell_loop); 4: the solid-fraction profile is
+#: the disks' area within each bin (each disk cut by the bins' edges), not their centres'
+#: count times a disk's area, and the central layer's solid fraction the same
+KERNEL_VERSION = 4
 #: the version of the rows computed before the version was recorded
 UNRECORDED_KERNEL_VERSION = 1
 

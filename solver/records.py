@@ -99,6 +99,7 @@ PROFILE = np.dtype(
         ("vy", f8),  # sum vy dt [m]
         ("vx2", f8),  # sum vx^2 dt [m^2/s]
         ("vy2", f8),  # sum vy^2 dt [m^2/s]
+        ("area", f8),  # the disks' areas within the bin, cut by its edges, x dt [m^2 s]
     ]
 )
 
@@ -112,7 +113,6 @@ RHEO = np.dtype(
         ("mvxx", f8),  # sum m vx^2 dt [kg m^2/s]
         ("mvyy", f8),  # sum m vy^2 dt [kg m^2/s]
         ("mvxy", f8),  # sum m vx vy dt [kg m^2/s]
-        ("area", f8),  # sum pi r^2 dt [m^2 s]
         ("spin", f8),  # sum omega dt [rad]
         ("cxx", f8),  # sum f_x l_x dt over contacts whose contact point is in the bin [N m s]
         ("cyy", f8),  # sum f_y l_y dt [N m s]

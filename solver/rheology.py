@@ -1,8 +1,8 @@
 """The inertial-number rheology of the central layer (GDR MiDi, Eur. Phys. J. E 14, 341
 (2004); da Cruz et al., Phys. Rev. E 72, 021309 (2005)).
 
-At every profile sample a run with `run.rheology` adds, per y bin, the disks' mass moments,
-areas and spins (by centre) and every contact's force-branch products f ⊗ l (by contact
+At every profile sample a run with `run.rheology` adds, per y bin, the disks' mass moments
+and spins (by centre) and every contact's force-branch products f ⊗ l (by contact
 point), with whether it slides, into `state.rheo` (records.RHEO). At an interval's end the
 bins of the central layer — the gap less `run.wall_exclusion_d` next to the floor and to the
 interval's mean top height — give its stress, contact part plus kinetic part (the velocity
@@ -24,6 +24,7 @@ A run without `run.rheology` has a `rheo` array of length 0 and samples nothing.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -58,14 +59,13 @@ def _bin(y, bin_h, n_bins):
 
 @internal
 def _sample_disks(rheo, st, prm, weight):
-    """Each disk's mass moments, area and spin into the bin of its centre."""
+    """Each disk's mass moments and spin into the bin of its centre."""
     pos, vel = st.pos, st.vel
     for i in range(pos.shape[0]):
         b = _bin(pos[i, 1], prm.bin_h, rheo.shape[0])
         if b < 0:
             continue
         m = mass_of(st.radius, i, prm.mass, prm.d) * weight
-        r = radius_of(st.radius, i, prm.d)
         vx = vel[i, 0]
         vy = vel[i, 1]
         q = rheo[b]
@@ -76,7 +76,6 @@ def _sample_disks(rheo, st, prm, weight):
         q.mvxx += m * vx * vx
         q.mvyy += m * vy * vy
         q.mvxy += m * vx * vy
-        q.area += math.pi * r * r * weight
         q.spin += spin_of(st.omega, i) * weight
 
 
@@ -136,12 +135,20 @@ def _ratio(num: float, den: float) -> float:
     return num / den if den != 0.0 and math.isfinite(den) else math.nan
 
 
-def central_layer(
-    rheo: np.ndarray, prm, sample_time: float, y_top: float, exclusion: float, mean_diameter: float
-) -> tuple[dict, dict]:
-    """(measurements, profiles) of one interval from its (B,) records.RHEO sums [SI]:
-    `sample_time` [s] sampled, the mean top height y_top [m], `exclusion` [m] left out next to
-    each wall, the free disks' mean diameter [m]."""
+class Layer(NamedTuple):
+    """Where an interval's central layer is, and what it is made of."""
+
+    sample_time: float  #: time sampled [s]
+    y_top: float  #: the mean height of the top row [m]
+    exclusion: float  #: left out next to each wall [m]
+    mean_diameter: float  #: of the free disks [m]
+
+
+def central_layer(rheo: np.ndarray, area: np.ndarray, prm, layer: Layer) -> tuple[dict, dict]:
+    """(measurements, profiles) of one interval from its (B,) records.RHEO sums and the
+    disks' areas within each bin x dt [m^2 s] (records.PROFILE's `area`) [SI]."""
+    sample_time, y_top = layer.sample_time, layer.y_top
+    exclusion, mean_diameter = layer.exclusion, layer.mean_diameter
     n_bins = len(rheo)
     h = prm.bin_h
     period = prm.period
@@ -161,7 +168,6 @@ def central_layer(
             "sigma_xy": (rheo["cxy"] + np.nan_to_num(kxy)) * per_bin,
             "shear_rate": np.gradient(mean_vx, h) if n_bins > 1 else np.full(n_bins, np.nan),
             "spin": rheo["spin"] / rheo["disks"],
-            "solid_fraction": rheo["area"] * per_bin,
         }
     nan = dict.fromkeys(RHEOLOGY_MEASUREMENTS, math.nan)
     held = central & (rheo["mass"] > 0)
@@ -190,7 +196,7 @@ def central_layer(
     return {
         "inertial_number": inertial,
         "friction_coefficient": _ratio(-float(sigma_xy), pressure),
-        "solid_fraction": float(c["area"].sum() / area_time),
+        "solid_fraction": float(area[central].sum() / area_time),
         "coordination_number": _ratio(float(c["bonds"].sum()), float(c["disks"].sum())),
         "sliding_fraction": _ratio(float(c["sliding"].sum()), float(c["contacts"].sum())),
         "shear_rate": shear_rate,

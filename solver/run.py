@@ -21,7 +21,7 @@ from .failures import SolverFailure, describe, energy_failure
 from .kernel import advance, prime
 from .measure import elastic_energy, interval_measurements, interval_profiles, kinetic_energy
 from .params import Params, make_params, make_workspace
-from .rheology import central_layer
+from .rheology import Layer, central_layer
 from .schedule import Boundary, schedule
 from .state import RunRecord, SolverState, initial_state, soft_state
 
@@ -217,18 +217,10 @@ class Simulation:
         if not s.has("rheo"):
             return
         mean_d = 2.0 * float(np.mean(s.radius)) if s.has("radius") else prm.d
-        scalars, extra = central_layer(
-            s.rheo,
-            prm,
-            float(s.sums[0]["profile_t"]),
-            row["flow_depth_d"] * prm.d,
-            self.config.run.wall_exclusion_d * prm.d,
-            mean_d,
-        )
+        layer = Layer(float(s.sums[0]["profile_t"]), row["flow_depth_d"] * prm.d,
+                      self.config.run.wall_exclusion_d * prm.d, mean_d)  # fmt: skip
+        scalars, extra = central_layer(s.rheo, s.profile["area"], prm, layer)
         row.update(scalars)
-        area_fraction = extra.pop("solid_fraction")
-        if s.has("radius"):  # disks of many sizes: their own areas, not pi d^2 / 4
-            profiles["solid_fraction"] = area_fraction
         profiles.update(extra)
 
     def run(

@@ -8,6 +8,7 @@ kernels and storage name every field they use.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -265,20 +266,34 @@ def soft_state(state: SolverState) -> SolverState:
     return state._replace(last_collision=_NO_FLOATS, guard=_NO_GUARD)
 
 
-def _upgraded(old: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Records of an older layout of `dtype` in the current one: the fields it had are
-    kept, the ones added since are zero."""
+def unsampled_area(sums: np.ndarray) -> float:
+    """The profile's area sums of an interval begun before kernel version 4 measured them:
+    0 while it has no sample, NaN once it has [m^2 s]."""
+    return math.nan if float(sums[0]["profile_t"]) > 0.0 else 0.0
+
+
+def _upgraded(old: np.ndarray, dtype: np.dtype, added: float = 0.0) -> np.ndarray:
+    """Records of an older layout of `dtype` in the current one: the fields both have are
+    kept, the ones added since are `added`, the ones dropped since are left out."""
     if old.dtype == dtype:
         return old
-    new = np.zeros(old.shape, dtype=dtype)
+    new = np.full(old.shape, added, dtype=dtype) if added else np.zeros(old.shape, dtype=dtype)
     for name in old.dtype.names or ():
-        new[name] = old[name]
+        if name in (dtype.names or ()):
+            new[name] = old[name]
     return new
 
 
 def state_from_arrays(arrays: dict[str, np.ndarray]) -> SolverState:
     """The state from a checkpoint's arrays of this format (storage.migrate converts those
-    of 0.1.x); sums records of an older version gain the fields added since, zero."""
+    of 0.1.x). Records of an older version take the current layout: the interval sums gain
+    the fields added since as zero; the profile bins gain the disks' areas, zero if the open
+    interval has no sample yet and NaN if it has (its solid-fraction profile was not
+    measured before kernel version 4: undefined, never wrong); the rheology bins drop their
+    areas by centre."""
     present = {name: arrays[name] for name in SolverState._fields if name in arrays}
     present["sums"] = _upgraded(present["sums"], rec.SUMS)
+    present["profile"] = _upgraded(present["profile"], rec.PROFILE, unsampled_area(present["sums"]))
+    if "rheo" in present:
+        present["rheo"] = _upgraded(present["rheo"], rec.RHEO)
     return SolverState(**present)

@@ -13,7 +13,8 @@ from snoflo.solver import RunConfig, run_config
 from snoflo.solver import records as rec
 from snoflo.solver.outputs import RHEOLOGY_MEASUREMENTS, RHEOLOGY_PROFILES
 from snoflo.solver.params import make_params
-from snoflo.solver.rheology import central_layer
+from snoflo.solver.rheology import Layer, central_layer
+from snoflo.solver.run import Simulation
 from snoflo.solver.summary import to_csv
 from snoflo.storage.results import read_results
 from snoflo.storage.runner import run_to_directory
@@ -39,14 +40,14 @@ def test_the_layer_formulas_on_known_sums():
     rheo["mass"] = m * T
     rheo["mvx"] = m * T * gamma * y  # mean vx = gamma y: no fluctuation
     rheo["mvxx"] = m * T * (gamma * y) ** 2
-    rheo["area"] = 0.3 * period * h * T
     rheo["cyy"] = 5.0 * period * h * T  # sigma_yy = 5 N/m in every bin
     rheo["cxy"] = -2.0 * period * h * T  # sigma_xy = -2 N/m
     rheo["contacts"] = 3.0 * T
     rheo["sliding"] = 1.0 * T
     rheo["bonds"] = 5.0 * T
     exclusion, y_top = 1.0 * d, 9.0 * d
-    got, profiles = central_layer(rheo, prm, T, y_top, exclusion, d)
+    area = np.full(bins, 0.3 * period * h * T)  # the disks' area in each bin x dt
+    got, profiles = central_layer(rheo, area, prm, Layer(T, y_top, exclusion, d))
     assert set(got) == set(RHEOLOGY_MEASUREMENTS)
     assert got["pressure"] == pytest.approx(5.0)
     assert got["friction_coefficient"] == pytest.approx(0.4)
@@ -60,7 +61,7 @@ def test_the_layer_formulas_on_known_sums():
     np.testing.assert_allclose(profiles["shear_rate"], gamma)
     assert set(RHEOLOGY_PROFILES) <= set(profiles)
     # a layer thinner than the two excluded walls measures nothing
-    none, _ = central_layer(rheo, prm, T, 1.5 * d, exclusion, d)
+    none, _ = central_layer(rheo, area, prm, Layer(T, 1.5 * d, exclusion, d))
     assert all(math.isnan(v) for v in none.values())
 
 
@@ -79,7 +80,7 @@ def test_the_layer_temperature_is_the_velocity_variance_about_each_bins_mean_flo
     rheo["mvxx"] = m * T * ((u + a) ** 2 + (u - a) ** 2)
     rheo["mvyy"] = 2.0 * m * T * c * c
     rheo["cyy"] = 5.0 * prm.period * h * T
-    got, _ = central_layer(rheo, prm, T, 9.0 * d, 1.0 * d, d)
+    got, _ = central_layer(rheo, np.zeros(bins), prm, Layer(T, 9.0 * d, 1.0 * d, d))
     assert got["granular_temperature"] == pytest.approx(0.5 * (a * a + c * c))
 
 
@@ -112,22 +113,25 @@ def test_the_layer_carries_the_blocks_weight(dense_rows):
         assert 0.6 < r["solid_fraction"] < 0.85 and 0 <= r["sliding_fraction"] <= 1
 
 
-def test_the_layer_temperature_agrees_with_the_temperature_profile():
+def test_the_layer_temperature_agrees_with_the_temperature_profiles_sums():
     """Two accumulations of one thing: for equal disks the central layer's temperature (mass
-    moments, solver.rheology) is the disk-count-weighted mean of the granular-temperature
-    profile (the profile sums, solver.events) over the same bins."""
+    moments, solver.rheology) is the one the profile's own sums (solver.events) give over
+    the same bins, each bin's variance about its mean flow weighted by its disk count."""
     run = {"duration": 0.04, "interval": 0.02, "rheology": True, "wall_exclusion_d": 1}
     config = RunConfig.model_validate({"drive": {"overburden": 15000}, "run": run})
-    prm = make_params(config)
-    exclusion = config.run.wall_exclusion_d * prm.d
-    for iv in run_config(config):
-        lo = np.arange(len(iv["profiles"]["granular_temperature"])) * prm.bin_h
-        y_top = iv["measurements"]["flow_depth_d"] * prm.d
-        central = (lo >= exclusion) & (lo + prm.bin_h <= y_top - exclusion)
-        counts = iv["profiles"]["solid_fraction"][central]  # proportional to the disk count
-        temps = np.nan_to_num(iv["profiles"]["granular_temperature"][central])
-        expected = np.sum(counts * temps) / np.sum(counts)
-        assert iv["measurements"]["granular_temperature"] == pytest.approx(expected, rel=1e-9)
+    sim = Simulation(config)
+    prm, exclusion = sim.params, config.run.wall_exclusion_d * sim.params.d
+    for k in (1, 2):
+        sim.advance_to(k * config.run.interval)
+        profile = sim.state.profile.copy()
+        row = sim.close_interval()["measurements"]
+        lo = np.arange(len(profile)) * prm.bin_h
+        y_top = row["flow_depth_d"] * prm.d
+        seen = (lo >= exclusion) & (lo + prm.bin_h <= y_top - exclusion) & (profile["count"] > 0)
+        p = profile[seen]
+        spread = p["vx2"] - p["vx"] ** 2 / p["count"] + p["vy2"] - p["vy"] ** 2 / p["count"]
+        expected = 0.5 * spread.sum() / p["count"].sum()
+        assert row["granular_temperature"] == pytest.approx(expected, rel=1e-9)
 
 
 def test_measuring_changes_nothing_of_the_run(tmp_path):

@@ -56,12 +56,18 @@ def assert_same_run(a, b, added=(), computed_by=None):
     the measurements `added` since a's first rows were computed, the rows a lacks them in
     are passed over (the rows computed since must have them). `computed_by`: the kernel
     versions a's rows record, where older kernels of the same bits began it (b's rows are
-    all of this version)."""
+    all of this version); the solid-fraction profile of rows before version 4 is the
+    centres' count, which version 4 replaced by the disks' areas, and is passed over."""
     ra, rb = read_results(a), read_results(b)
     assert ra["meta"]["status"] == rb["meta"]["status"] == "completed"
     _same_rows(ra["intervals"], rb["intervals"], added, computed_by)
+    versions = computed_by or [KERNEL_VERSION] * len(ra["intervals"])
     for name in ra["profiles"]:
-        np.testing.assert_array_equal(ra["profiles"][name], rb["profiles"][name])
+        rows = [k for k, v in enumerate(versions) if name != "solid_fraction" or v >= 4]
+        pa, pb = ra["profiles"][name], rb["profiles"][name]
+        if name != "y_d":
+            pa, pb = pa[rows], pb[rows]
+        np.testing.assert_array_equal(pa, pb)
     _same_state(final_state(a), final_state(b))
     if (a / "trajectory.h5").exists():
         with h5py.File(a / "trajectory.h5") as fa, h5py.File(b / "trajectory.h5") as fb:
@@ -280,8 +286,8 @@ def test_a_run_directory_of_0_1_extends_bit_for_bit(name, tmp_path):
     config = read_config(old)
     assert config.run.duration == 0.4
     run_to_directory(config, ref)
-    # the soft kernels of 0.1 and of this version compute the same bits: only the rows'
-    # record of the version differs
+    # the soft kernels of 0.1 and of this version compute the same trajectory: the rows'
+    # record of the version differs, and the solid-fraction profile's measure
     versions = [1] * begun + [KERNEL_VERSION] * (4 - begun)
     assert_same_run(old, ref, added=ADDED_SINCE_0_1, computed_by=versions)
     assert (
@@ -316,7 +322,7 @@ def test_a_directory_of_checkpoint_format_2_extends_bit_for_bit(tmp_path):
         assert json.loads(f.attrs["meta"])["format"] == "snoflo-checkpoint-2"
     resume_directory(old, duration=0.4)
     run_to_directory(read_config(old), ref)
-    assert_same_run(old, ref)
+    assert_same_run(old, ref, computed_by=[3, 3, KERNEL_VERSION, KERNEL_VERSION])
     with h5py.File(checkpoint_paths(old)[0][1]) as f:
         assert json.loads(f.attrs["meta"])["format"] == ckpt_module.FORMAT
         assert "profiles" not in f  # the rows are the results file's now

@@ -254,7 +254,7 @@ def _sample_until(st, prm, cc, t_next):
     while t_sample <= t_next:
         weight = t_sample - clock.profile_t
         sample_lazy(st.pos, st.vel, cc.t_disk, st.profile, weight, prm.bin_h, t_sample,
-                    prm.g_disks)  # fmt: skip
+                    prm.g_disks, prm.d)  # fmt: skip
         st.sums[0].profile_t += weight
         clock.profile_t = t_sample
         t_sample = t_sample + prm.profile_dt

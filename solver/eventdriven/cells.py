@@ -14,7 +14,7 @@ keeps the cost of a collision independent of the number of disks.
 
 import math
 
-from ..events import add_moments
+from ..events import add_disk
 from ..geometry import min_image, wrap
 from ..jit import inlined
 
@@ -166,13 +166,9 @@ def fly_disk(pos, vel, t_disk, i, t, g, period):
 
 
 @inlined
-def sample_lazy(pos, vel, t_disk, profile, weight, bin_h, t, g):
-    """Add every disk's velocity moments at time t [s], weighted by `weight` [s], to its y
-    bin (solver.events.sample_profile for disks on their own clocks)."""
-    n_bins = profile.shape[0]
+def sample_lazy(pos, vel, t_disk, profile, weight, bin_h, t, g, d):
+    """Add every disk (all of diameter d [m]) as it is at time t [s], weighted by `weight`
+    [s], to the y bins (solver.events.sample_profile for disks on their own clocks)."""
     for i in range(pos.shape[0]):
         _, y, vy = disk_at(pos, vel, t_disk, i, t, g)
-        b = int(y / bin_h)
-        if b < 0 or b >= n_bins:
-            continue
-        add_moments(profile[b], vel[i, 0], vy, weight)
+        add_disk(profile, y, 0.5 * d, vel[i, 0], vy, weight, bin_h)

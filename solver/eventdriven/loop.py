@@ -128,7 +128,8 @@ def _sample_until(st, prm, t, t_next):
     t_sample = clock.profile_t + prm.profile_dt
     while t_sample <= t_next:
         weight = t_sample - clock.profile_t
-        sample_profile(st.pos, st.vel, st.profile, weight, prm.bin_h, t_sample - t, prm.g_disks)
+        sample_profile(st.pos, st.vel, st.radius, st.profile, weight, prm.bin_h, t_sample - t,
+                       prm.g_disks, prm.d)  # fmt: skip
         st.sums[0].profile_t += weight
         clock.profile_t = t_sample
         t_sample = t_sample + prm.profile_dt
