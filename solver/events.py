@@ -138,7 +138,7 @@ def finish_event(st, prm, ws, info, t, h, t_end):
         weight = t_new - clock.profile_t
         sample_profile(st.pos, st.vel, st.radius, st.profile, weight, prm.bin_h, 0.0, 0.0, prm.d)
         if has(st.rheo):
-            sample_rheology(st.rheo, st, prm, weight)
+            sample_rheology(st.rheo, st, prm, ws.contacts, weight)
         st.sums[0].profile_t += weight
         clock.profile_t = t_new
     return check_bodies(st, prm, ws, info, t_new)

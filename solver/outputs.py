@@ -77,7 +77,9 @@ QUANTITIES = (
     _q("solid_fraction", "solid fraction", "", "interval", "rheology",
        "area fraction of the central layer, the disks cut by its edges"),
     _q("coordination_number", "coordination number", "", "interval", "rheology",
-       "contacts per disk, central layer"),
+       "force-bearing contacts per disk, rattlers (fewer than two) left out, central layer"),
+    _q("rattler_fraction", "rattlers", "", "interval", "rheology",
+       "share of disks with fewer than two force-bearing contacts, central layer"),
     _q("sliding_fraction", "sliding contacts", "", "interval", "rheology",
        "share of contacts at the Coulomb limit, central layer"),
     _q("shear_rate", "shear rate", "1/s", "interval", "rheology", "d(mean vx)/dy, central layer"),
@@ -119,7 +121,8 @@ RHEOLOGY_PROFILES = _names("profile", "rheology")
 #: the event-driven method's prediction horizon; 3: event-driven scenes from five diameters
 #: wide predict in cells (solver.eventdriven.cell_loop); 4: the solid-fraction profile is
 #: the disks' area within each bin (each disk cut by the bins' edges), not their centres'
-#: count times a disk's area, and the central layer's solid fraction the same
+#: count times a disk's area, and the central layer's solid fraction the same; its
+#: coordination number leaves the rattlers out (counted apart)
 KERNEL_VERSION = 4
 #: the version of the rows computed before the version was recorded
 UNRECORDED_KERNEL_VERSION = 1

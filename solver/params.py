@@ -107,6 +107,7 @@ class Workspace(NamedTuple):
     cell_start: np.ndarray  #: (C + 1,) int64 first slot of each cell
     cell_fill: np.ndarray  #: (C,) int64 fill pointer of each cell
     cell_of: np.ndarray  #: (N,) int64 cell of each disk
+    contacts: np.ndarray  #: (N,) int32 each disk's contacts at a rheology sample, or (0,)
     cell_disks: np.ndarray  #: (N,) int64 disks sorted by cell
     candidates: np.ndarray  #: (MAX_CANDIDATES,) int64 partners of one disk
     trq: np.ndarray  #: (N,) torques [N m] (friction only, else (0,))
@@ -124,8 +125,9 @@ def max_cells(prm: Params) -> int:
     return nx * ny
 
 
-def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
-    """Scratch arrays for a run of n_free disks and a pair list of `capacity`."""
+def make_workspace(n_free: int, prm: Params, capacity: int, rheology: bool = False) -> Workspace:
+    """Scratch arrays for a run of n_free disks and a pair list of `capacity` (and the
+    `rheology`'s contact counts)."""
     cells = max_cells(prm)
     bodies = n_free + 2 * prm.n_wall
     spill = capacity if prm.parts > 1 else 0
@@ -150,6 +152,7 @@ def make_workspace(n_free: int, prm: Params, capacity: int) -> Workspace:
         cell_start=np.zeros(cells + 1, dtype=np.int64),
         cell_fill=np.zeros(cells, dtype=np.int64),
         cell_of=np.zeros(n_free, dtype=np.int64),
+        contacts=np.zeros(n_free if rheology else 0, dtype=np.int32),
         cell_disks=np.zeros(n_free, dtype=np.int64),
         candidates=np.zeros(MAX_CANDIDATES, dtype=np.int64),
         trq=np.zeros(n_free if rough else 0),

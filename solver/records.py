@@ -120,7 +120,8 @@ RHEO = np.dtype(
         ("cyx", f8),  # sum f_y l_x dt [N m s]
         ("contacts", f8),  # contacts x dt [s]
         ("sliding", f8),  # contacts at the Coulomb limit x dt [s]
-        ("bonds", f8),  # contacts of the disks centred in the bin x dt [s]
+        ("rattlers", f8),  # disks centred in the bin with fewer than two contacts x dt [s]
+        ("held_bonds", f8),  # contacts of the other disks centred in the bin x dt [s]
     ]
 )
 

@@ -80,13 +80,16 @@ def _sample_disks(rheo, st, prm, weight):
 
 
 @internal
-def _sample_contacts(rheo, st, prm, weight):
-    """Each contact's f l (and whether it slides) into the bin of its contact point, and a
-    bond to the bin of each of its free disks."""
+def _sample_contacts(rheo, st, prm, contacts, weight):
+    """Each contact's f l (and whether it slides) into the bin of its contact point; each
+    free disk's force-bearing contacts counted into `contacts` (N,), then into the bin of its
+    centre: a rattler (fewer than two), or its contacts."""
     n_bins = rheo.shape[0]
     pos = st.pos
     n_free = pos.shape[0]
     top = st.top[0]
+    for i in range(n_free):
+        contacts[i] = 0
     for p in range(st.counters[0].n_pairs):
         fn = st.pair_hist[p].f
         if fn <= 0.0:
@@ -116,19 +119,33 @@ def _sample_contacts(rheo, st, prm, weight):
             q.contacts += weight
             if prm.mu_p > 0.0 and abs(ft) >= prm.mu_p * fn * (1.0 - SLIDING_TOLERANCE):
                 q.sliding += weight
-        for k in (i, j):
-            if k < n_free:
-                bk = _bin(pos[k, 1], prm.bin_h, n_bins)
-                if bk >= 0:
-                    rheo[bk].bonds += weight
+        contacts[i] += 1
+        if j < n_free:
+            contacts[j] += 1
+    _add_contact_counts(rheo, pos, contacts, prm.bin_h, weight)
+
+
+@inlined
+def _add_contact_counts(rheo, pos, contacts, bin_h, weight):
+    """Each free disk into the bin of its centre: a rattler (fewer than two force-bearing
+    contacts), or its contacts."""
+    for i in range(pos.shape[0]):
+        b = _bin(pos[i, 1], bin_h, rheo.shape[0])
+        if b < 0:
+            continue
+        if contacts[i] < 2:
+            rheo[b].rattlers += weight
+        else:
+            rheo[b].held_bonds += contacts[i] * weight
 
 
 @internal
-def sample_rheology(rheo, st, prm, weight):
-    """Add the state's disks and contacts, weighted by `weight` [s], to the bins of `rheo`
-    (a real call: it runs once a profile sample, not once a step)."""
+def sample_rheology(rheo, st, prm, contacts, weight):
+    """Add the state's disks and contacts, weighted by `weight` [s], to the bins of `rheo`,
+    counting each disk's contacts in the scratch `contacts` (a real call: it runs once a
+    profile sample, not once a step)."""
     _sample_disks(rheo, st, prm, weight)
-    _sample_contacts(rheo, st, prm, weight)
+    _sample_contacts(rheo, st, prm, contacts, weight)
 
 
 def _ratio(num: float, den: float) -> float:
@@ -197,7 +214,10 @@ def central_layer(rheo: np.ndarray, area: np.ndarray, prm, layer: Layer) -> tupl
         "inertial_number": inertial,
         "friction_coefficient": _ratio(-float(sigma_xy), pressure),
         "solid_fraction": float(area[central].sum() / area_time),
-        "coordination_number": _ratio(float(c["bonds"].sum()), float(c["disks"].sum())),
+        "coordination_number": _ratio(
+            float(c["held_bonds"].sum()), float(c["disks"].sum() - c["rattlers"].sum())
+        ),
+        "rattler_fraction": _ratio(float(c["rattlers"].sum()), float(c["disks"].sum())),
         "sliding_fraction": _ratio(float(c["sliding"].sum()), float(c["contacts"].sum())),
         "shear_rate": shear_rate,
         "pressure": pressure,

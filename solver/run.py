@@ -79,7 +79,8 @@ class Simulation:
         self.schedule = schedule(config)
         fresh = state is None
         self.state: SolverState = initial_state(config) if state is None else state
-        self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i))
+        self.workspace = make_workspace(config.n_free, self.params, len(self.state.pair_i),
+                                        self.state.has("rheo"))  # fmt: skip
         self.events: EventDriven | None = None
         if self.state.event_driven:
             self.events = EventDriven(config, self.state, self.params)
@@ -94,7 +95,8 @@ class Simulation:
         # a Verlet step that overflowed after its move is pending, and the checks that finish
         # it read what its move noted per part (and the loop's flags)
         old = self.workspace
-        self.workspace = make_workspace(self.config.n_free, self.params, len(self.state.pair_i))
+        self.workspace = make_workspace(self.config.n_free, self.params, len(self.state.pair_i),
+                                        self.state.has("rheo"))  # fmt: skip
         for name in ("loop", "pending", "part_sums"):
             getattr(self.workspace, name)[:] = getattr(old, name)
 

@@ -266,9 +266,10 @@ def soft_state(state: SolverState) -> SolverState:
     return state._replace(last_collision=_NO_FLOATS, guard=_NO_GUARD)
 
 
-def unsampled_area(sums: np.ndarray) -> float:
-    """The profile's area sums of an interval begun before kernel version 4 measured them:
-    0 while it has no sample, NaN once it has [m^2 s]."""
+def unkept(sums: np.ndarray) -> float:
+    """The value of a sum added to the profile or rheology bins in kernel version 4 (the
+    disks' areas, the rattlers, their contacts), for an interval begun before it: 0 while
+    the interval has no sample, NaN once it has (undefined, never wrong)."""
     return math.nan if float(sums[0]["profile_t"]) > 0.0 else 0.0
 
 
@@ -287,13 +288,12 @@ def _upgraded(old: np.ndarray, dtype: np.dtype, added: float = 0.0) -> np.ndarra
 def state_from_arrays(arrays: dict[str, np.ndarray]) -> SolverState:
     """The state from a checkpoint's arrays of this format (storage.migrate converts those
     of 0.1.x). Records of an older version take the current layout: the interval sums gain
-    the fields added since as zero; the profile bins gain the disks' areas, zero if the open
-    interval has no sample yet and NaN if it has (its solid-fraction profile was not
-    measured before kernel version 4: undefined, never wrong); the rheology bins drop their
-    areas by centre."""
+    the fields added since as zero; the profile and rheology bins gain the sums added in
+    kernel version 4 as `unkept` gives them, and the rheology bins drop their areas and
+    bonds by centre."""
     present = {name: arrays[name] for name in SolverState._fields if name in arrays}
     present["sums"] = _upgraded(present["sums"], rec.SUMS)
-    present["profile"] = _upgraded(present["profile"], rec.PROFILE, unsampled_area(present["sums"]))
+    present["profile"] = _upgraded(present["profile"], rec.PROFILE, unkept(present["sums"]))
     if "rheo" in present:
-        present["rheo"] = _upgraded(present["rheo"], rec.RHEO)
+        present["rheo"] = _upgraded(present["rheo"], rec.RHEO, unkept(present["sums"]))
     return SolverState(**present)

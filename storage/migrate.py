@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from snoflo.solver import records as rec
-from snoflo.solver.state import PAIR_DTYPE, SolverState, state_from_arrays, unsampled_area
+from snoflo.solver.state import PAIR_DTYPE, SolverState, state_from_arrays, unkept
 
 from .trajectory import NM_PER_M, wall_positions
 
@@ -27,7 +27,7 @@ def state_of_any_format(arrays: dict[str, np.ndarray]) -> SolverState:
         old[name] = _from_columns(old[name].reshape(1, -1), dtype)
     old["pair_hist"] = _from_columns(old["pair_hist"], rec.HIST)
     old["profile"] = _from_columns(old["profile"], rec.PROFILE)
-    old["profile"]["area"] = unsampled_area(old["sums"])
+    old["profile"]["area"] = unkept(old["sums"])
     # 0.1.0 stored the pair ids as int64: the same ids in the kernels' own type, so that
     # resuming compiles nothing new
     for name in ("pair_i", "pair_j"):

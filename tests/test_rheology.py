@@ -44,7 +44,8 @@ def test_the_layer_formulas_on_known_sums():
     rheo["cxy"] = -2.0 * period * h * T  # sigma_xy = -2 N/m
     rheo["contacts"] = 3.0 * T
     rheo["sliding"] = 1.0 * T
-    rheo["bonds"] = 5.0 * T
+    rheo["rattlers"] = 0.5 * T  # a quarter of the disks
+    rheo["held_bonds"] = 4.5 * T  # three contacts each for the others
     exclusion, y_top = 1.0 * d, 9.0 * d
     area = np.full(bins, 0.3 * period * h * T)  # the disks' area in each bin x dt
     got, profiles = central_layer(rheo, area, prm, Layer(T, y_top, exclusion, d))
@@ -55,7 +56,8 @@ def test_the_layer_formulas_on_known_sums():
     rho = prm.mass / (math.pi * d * d / 4)
     assert got["inertial_number"] == pytest.approx(gamma * d * math.sqrt(rho / 5.0))
     assert got["solid_fraction"] == pytest.approx(0.3)
-    assert got["coordination_number"] == pytest.approx(2.5)
+    assert got["coordination_number"] == pytest.approx(3.0)
+    assert got["rattler_fraction"] == pytest.approx(0.25)
     assert got["sliding_fraction"] == pytest.approx(1 / 3)
     np.testing.assert_allclose(profiles["sigma_yy"], 5.0)
     np.testing.assert_allclose(profiles["shear_rate"], gamma)
@@ -132,6 +134,47 @@ def test_the_layer_temperature_agrees_with_the_temperature_profiles_sums():
         spread = p["vx2"] - p["vx"] ** 2 / p["count"] + p["vy2"] - p["vy"] ** 2 / p["count"]
         expected = 0.5 * spread.sum() / p["count"].sum()
         assert row["granular_temperature"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_coordination_number_leaves_the_rattlers_out():
+    """One sample at the interval's end (profile_every = interval): the central layer's
+    coordination number and rattler share are those of the force-bearing contacts counted
+    here from the state itself, disk by disk."""
+    run = {"duration": 0.1, "interval": 0.05, "profile_every": 0.05, "wall_exclusion_d": 2}
+    config = RunConfig.model_validate({**DENSE, "run": run})
+    sim = Simulation(config)
+    sim.advance_to(0.05)
+    sim.close_interval()  # the lattice settling
+    sim.advance_to(0.1)
+    st, prm = sim.state.copy(), sim.params
+    row = sim.close_interval()["measurements"]
+    n = len(st.pos)
+    z = np.zeros(n, dtype=int)
+    for p in range(st.n_pairs):
+        i, j = int(st.pair_i[p]), int(st.pair_j[p])
+        if st.pair_hist["f"][p] <= 0.0:
+            continue
+        if j < n:
+            dx, reach = st.pos[j] - st.pos[i], st.radius[i] + st.radius[j]
+        else:
+            k = j - n
+            wall = (k % prm.n_wall + 0.5) * prm.d
+            x = wall + (prm.x_floor if k < prm.n_wall else st.top[0]["x"])
+            y = 0.0 if k < prm.n_wall else st.top[0]["y"]
+            dx, reach = np.array([x, y]) - st.pos[i], st.radius[i] + 0.5 * prm.d
+        dx[0] -= prm.period * round(dx[0] / prm.period)
+        if np.hypot(*dx) < reach:
+            z[i] += 1
+            if j < n:
+                z[j] += 1
+    exclusion, y_top = 2 * prm.d, row["flow_depth_d"] * prm.d
+    b = (st.pos[:, 1] / prm.bin_h).astype(int)
+    lo = b * prm.bin_h
+    inside = (lo >= exclusion) & (lo + prm.bin_h <= y_top - exclusion)
+    held = inside & (z >= 2)
+    assert inside.sum() > 20 and held.sum() > 0
+    assert row["coordination_number"] == pytest.approx(z[held].sum() / held.sum(), rel=1e-12)
+    assert row["rattler_fraction"] == pytest.approx((inside & (z < 2)).sum() / inside.sum())
 
 
 def test_measuring_changes_nothing_of_the_run(tmp_path):
