@@ -136,6 +136,7 @@ def test_the_layer_temperature_agrees_with_the_temperature_profiles_sums():
         assert row["granular_temperature"] == pytest.approx(expected, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_the_coordination_number_leaves_the_rattlers_out():
     """One sample at the interval's end (profile_every = interval): the central layer's
     coordination number and rattler share are those of the force-bearing contacts counted
