@@ -82,9 +82,9 @@ def _pair_ids(pair_i, pair_j, p):
 
 
 @inlined
-def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, g):
+def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, grains):
     """Force of listed pair p on its partner and its history: normal along the line of
-    centres, tangential with friction (`g`: the run's Grains).
+    centres, tangential with friction (`grains`: the run's Grains).
 
     Returns (touching: False when apart now and at the last evaluation, so that nothing
     changed; fx, fy [N]; separation s [m]; contact distance [m]; active; energy lost [J];
@@ -100,7 +100,7 @@ def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, g):
     dx = min_image(xj - pos[i, 0], prm.period)
     r2 = dx * dx + dy * dy
     h = hist[p]
-    reach, k1, k2, kt = pair_law(g.radius, i, j, n_free, prm.d, prm.k1, prm.k2, prm.k_t)
+    reach, k1, k2, kt = pair_law(grains.radius, i, j, n_free, prm.d, prm.k1, prm.k2, prm.k_t)
     if h.s1 >= reach and r2 >= reach * reach:
         return False, 0.0, 0.0, 0.0, reach, False, 0.0, 0.0
     s = math.sqrt(r2)
@@ -108,7 +108,7 @@ def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, g):
         s, h.dmax, h.d0, h.s1, h.s2, h.f, prm.law, reach, k1, k2, prm.plastic
     )
     scale = force / s  # zero force adds exact zeros
-    fx, fy, ft, slid = tangential_force(g, p, i, j, n_free, prm, top, kt, dx / s, dy / s,
+    fx, fy, ft, slid = tangential_force(grains, p, i, j, n_free, prm, top, kt, dx / s, dy / s,
                                         scale * dx, scale * dy, force)  # fmt: skip
     return True, fx, fy, s, reach, active, lost + slid, ft
 
@@ -135,13 +135,13 @@ def _spill(spill, j, fx, fy, counted, overlapping):
 @unit
 def _evaluate_part(
     c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
-    g,
+    grains,
 ):  # fmt: skip
     """Entries of the disks of part c: forces (and torques), contact counts, spills, and its
     `report`; with one part that is the whole evaluation, in list order."""
     n_free = pos.shape[0]
     own_lo, own_hi = part_bounds(n_free, n_parts, c)
-    _clear_part(c, own_lo, own_hi, n_free, frc, counts, g.trq)
+    _clear_part(c, own_lo, own_hi, n_free, frc, counts, grains.trq)
     first = 0 if c == 0 else _first_entry(pair_i, n_pairs, own_lo)
     last = n_pairs if c == n_parts - 1 else _first_entry(pair_i, n_pairs, own_hi)
     fx_top = fy_top = lost_in = max_ov = 0.0
@@ -149,7 +149,7 @@ def _evaluate_part(
     max_pair = -1
     for p in range(first, last):
         touching, fx, fy, s, reach, active, lost, ft = _pair_contact(
-            p, pos, top, pair_i, pair_j, hist, prm, n_free, g
+            p, pos, top, pair_i, pair_j, hist, prm, n_free, grains
         )
         if not touching:
             continue
@@ -167,13 +167,13 @@ def _evaluate_part(
         n_active += counted
         frc[i, 0] -= fx
         frc[i, 1] -= fy
-        add_torque(g.trq, i, -radius_of(g.radius, i, prm.d) * ft)
+        add_torque(grains.trq, i, -radius_of(grains.radius, i, prm.d) * ft)
         m_a, m_o = _count(counts[c, i], counted, overlapping)
         if j < own_hi or j >= n_free:
             if j < n_free:
                 frc[j, 0] += fx
                 frc[j, 1] += fy
-                add_torque(g.trq, j, -radius_of(g.radius, j, prm.d) * ft)
+                add_torque(grains.trq, j, -radius_of(grains.radius, j, prm.d) * ft)
             elif j >= n_free + prm.n_wall:
                 fx_top += fx
                 fy_top += fy
@@ -182,7 +182,8 @@ def _evaluate_part(
             m_o |= m_o2
         else:
             _spill(spills[first + n_spill], j, fx, fy, counted, overlapping)
-            spill_torque(g.spill_trq, first + n_spill, -radius_of(g.radius, j, prm.d) * ft)
+            torque = -radius_of(grains.radius, j, prm.d) * ft
+            spill_torque(grains.spill_trq, first + n_spill, torque)
             n_spill += 1
         if m_a:
             multi = 1
@@ -197,26 +198,26 @@ def _evaluate_part(
 @internal
 def _evaluate_part_call(
     c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
-    g,
+    grains,
 ):  # fmt: skip
     """`_evaluate_part` as a real call from the threaded loop: inlined into a `prange` body it
     ran 10 % slower at 10^5 disks (measured), as a call it runs the serial build."""
     _evaluate_part_of(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
-                      spills, spans, report, g)  # fmt: skip
+                      spills, spans, report, grains)  # fmt: skip
 
 
 @inlined
 def _evaluate_part_of(
     c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
-    g,
+    grains,
 ):  # fmt: skip
     """`_evaluate_part`, in a copy of its own for equal smooth disks (solver.grains.smooth)."""
-    if equal_smooth(g.radius, g.omega):
+    if equal_smooth(grains.radius, grains.omega):
         _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
-                       spills, spans, report, smooth(g))  # fmt: skip
+                       spills, spans, report, smooth(grains))  # fmt: skip
     else:
         _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
-                       spills, spans, report, g)  # fmt: skip
+                       spills, spans, report, grains)  # fmt: skip
 
 
 @inlined
@@ -312,7 +313,7 @@ def _combine_parts(parts, out):
 
 
 @threaded_kernel
-def _evaluate_parts(st, prm, ws, g):
+def _evaluate_parts(st, prm, ws, grains):
     """The evaluation part by part on threads; each part reports into `ws.parts`.
 
     The arrays leave their tuples before the `prange` loop: inside it, Numba drops writes
@@ -320,13 +321,13 @@ def _evaluate_parts(st, prm, ws, g):
     """
     pos, top, pair_i, pair_j, hist = st.pos, st.top, st.pair_i, st.pair_j, st.pair_hist
     frc, counts, spills, spans, parts = ws.frc, ws.counts, ws.spills, ws.spans, ws.parts
-    trq, spill_trq = g.trq, g.spill_trq
+    trq, spill_trq = grains.trq, grains.spill_trq
     n_pairs = st.counters[0].n_pairs
     n_parts = prm.parts
     n_free = pos.shape[0]
     for c in prange(n_parts):
         _evaluate_part_call(c, n_parts, pos, top[0], pair_i, pair_j, n_pairs, hist, prm, frc,
-                            counts, spills, spans, parts[c], g)  # fmt: skip
+                            counts, spills, spans, parts[c], grains)  # fmt: skip
     # part 0 receives nothing from other parts: its own counts are complete
     for c in prange(1, n_parts):
         _gather_part(c, n_parts, n_free, frc, counts, spills, spans, parts[c], trq, spill_trq)
@@ -345,13 +346,14 @@ def evaluate_forces(st, prm, ws, h, half):
     h [s] is the move since the last evaluation and `half` the shift from the velocities to
     the move's mean velocities (see solver.grains.tangential_force): only friction uses them.
     """
-    g = grains_of(st, ws, h, half)
+    grains = grains_of(st, ws, h, half)
     if prm.parts == 1:
         n_pairs = st.counters[0].n_pairs
         _evaluate_part_of(0, 1, st.pos, st.top[0], st.pair_i, st.pair_j, n_pairs, st.pair_hist,
-                          prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0], g)  # fmt: skip
+                          prm, ws.frc, ws.counts, ws.spills, ws.spans, ws.ev[0],
+                          grains)  # fmt: skip
     else:
-        _evaluate_on_threads(ws.threads, st, prm, ws, g)
+        _evaluate_on_threads(ws.threads, st, prm, ws, grains)
         _combine_parts(ws.parts, ws.ev[0])
 
 

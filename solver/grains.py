@@ -58,14 +58,15 @@ def equal_smooth(radius, omega):
 
 
 @inlined
-def smooth(g):
-    """Grains `g` of equal smooth disks with every optional field sliced to length 0: the same
-    types, but lengths the compiler knows. A loop called once with `smooth(g)` under an
-    `equal_smooth` test and once with `g` compiles twice, the first copy with none of the
+def smooth(grains):
+    """Grains `grains` of equal smooth disks with every optional field sliced to length 0: the same
+    types, but lengths the compiler knows. A loop called once with `smooth(grains)` under an
+    `equal_smooth` test and once with `grains` compiles twice, the first copy with none of the
     optional fields' tests, which LLVM does not take out of a long loop by itself (see
     docs/development.md)."""
-    return Grains(g.radius[:0], g.tan[:0], g.omega[:0], g.alpha[:0], g.trq[:0],
-                  g.spill_trq[:0], g.vel, g.acc, g.h, g.half)  # fmt: skip
+    return Grains(grains.radius[:0], grains.tan[:0], grains.omega[:0], grains.alpha[:0],
+                  grains.trq[:0], grains.spill_trq[:0], grains.vel, grains.acc, grains.h,
+                  grains.half)  # fmt: skip
 
 
 @inlined
@@ -118,20 +119,20 @@ def radius_of(radius, i, d):
 
 # --- friction -------------------------------------------------------------------------------
 @unit
-def tangential_force(g, p, i, j, n_free, prm, top, kt, nx, ny, fxn, fyn, fn):
+def tangential_force(grains, p, i, j, n_free, prm, top, kt, nx, ny, fxn, fyn, fn):
     """The contact force of listed pair p on disk j (minus it on i): the normal part (fxn,
-    fyn) [N] of magnitude fn along (nx, ny) plus, with friction (`g`: the run's Grains;
+    fyn) [N] of magnitude fn along (nx, ny) plus, with friction (`grains`: the run's Grains;
     stiffness kt [N/m]), F_t along t = (-n_y, n_x). A pair that has just separated (fn = 0)
     has a limit of zero: its spring is emptied through the slider.
 
     Returns (fx, fy [N], F_t [N], energy lost in the slider [J]) and advances the spring's
     stretch by the relative tangential displacement of the contact points over the move of
-    g.h [s] since the last evaluation, from the mean velocities over it: v + a g.half, with
-    half = h / 2 when the velocities are those before the move (Verlet), -h / 2 when they
-    were already kicked by a h (the 1988 scheme).
+    grains.h [s] since the last evaluation, from the mean velocities over it: v + a half
+    (grains.half), with half = h / 2 when the velocities are those before the move (Verlet),
+    -h / 2 when they were already kicked by a h (the 1988 scheme).
     """
-    tan, omega, alpha, radius = g.tan, g.omega, g.alpha, g.radius
-    vel, acc, h, half = g.vel, g.acc, g.h, g.half
+    tan, omega, alpha, radius = grains.tan, grains.omega, grains.alpha, grains.radius
+    vel, acc, h, half = grains.vel, grains.acc, grains.h, grains.half
     if not has(omega):
         return fxn, fyn, 0.0, 0.0
     ri = radius_of(radius, i, prm.d)

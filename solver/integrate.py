@@ -177,22 +177,22 @@ def top_acceleration(fy, prm):
 
 
 @inlined
-def _kick_disks(lo, hi, vel, acc, frc, prm, h, g):
+def _kick_disks(lo, hi, vel, acc, frc, prm, h, grains):
     """`_kick_range`, in a copy of its own for equal smooth disks (see solver.grains.smooth)."""
-    if equal_smooth(g.radius, g.omega):
-        _kick_range(lo, hi, vel, acc, frc, prm, h, smooth(g))
+    if equal_smooth(grains.radius, grains.omega):
+        _kick_range(lo, hi, vel, acc, frc, prm, h, smooth(grains))
     else:
-        _kick_range(lo, hi, vel, acc, frc, prm, h, g)
+        _kick_range(lo, hi, vel, acc, frc, prm, h, grains)
 
 
 @inlined
-def _kick_range(lo, hi, vel, acc, frc, prm, h, g):
+def _kick_range(lo, hi, vel, acc, frc, prm, h, grains):
     """Verlet's second half-kick of disks lo..hi-1 with the new forces `frc` [N] (and, with
-    friction, of their spins with the torques `g.trq`)."""
+    friction, of their spins with the torques `grains.trq`)."""
     g_d = prm.g_disks
-    spin_kick(g.omega, g.alpha, g.trq, g.radius, lo, hi, prm, h, True)
+    spin_kick(grains.omega, grains.alpha, grains.trq, grains.radius, lo, hi, prm, h, True)
     for i in range(lo, hi):
-        inv_m = 1.0 / mass_of(g.radius, i, prm.mass, prm.d)
+        inv_m = 1.0 / mass_of(grains.radius, i, prm.mass, prm.d)
         ax = frc[i, 0] * inv_m
         ay = frc[i, 1] * inv_m - g_d
         vel[i, 0] += 0.5 * (acc[i, 0] + ax) * h
@@ -202,10 +202,10 @@ def _kick_range(lo, hi, vel, acc, frc, prm, h, g):
 
 
 @threaded_kernel
-def _kick_parts(vel, acc, frc, prm, h, g):
+def _kick_parts(vel, acc, frc, prm, h, grains):
     for c in prange(prm.parts):
         lo, hi = part_bounds(vel.shape[0], prm.parts, c)
-        _kick_disks(lo, hi, vel, acc, frc, prm, h, g)
+        _kick_disks(lo, hi, vel, acc, frc, prm, h, grains)
 
 
 _kick_on_threads = threads_only(_kick_parts)
@@ -214,39 +214,39 @@ _kick_on_threads = threads_only(_kick_parts)
 @unit
 def kick_disks(st, prm, ws, h):
     """Second half-kick of every free disk with the new forces `ws.frc` [N] (and torques)."""
-    g = grains_of(st, ws, h, 0.0)
+    grains = grains_of(st, ws, h, 0.0)
     if prm.parts == 1:
-        _kick_disks(0, st.pos.shape[0], st.vel, st.acc, ws.frc, prm, h, g)
+        _kick_disks(0, st.pos.shape[0], st.vel, st.acc, ws.frc, prm, h, grains)
     else:
-        _kick_on_threads(ws.threads, st.vel, st.acc, ws.frc, prm, h, g)
+        _kick_on_threads(ws.threads, st.vel, st.acc, ws.frc, prm, h, grains)
 
 
 @inlined
-def _accelerate_disks(lo, hi, acc, frc, prm, g):
+def _accelerate_disks(lo, hi, acc, frc, prm, grains):
     """`_accelerate_range`, in a copy of its own for equal smooth disks (solver.grains.smooth)."""
-    if equal_smooth(g.radius, g.omega):
-        _accelerate_range(lo, hi, acc, frc, prm, smooth(g))
+    if equal_smooth(grains.radius, grains.omega):
+        _accelerate_range(lo, hi, acc, frc, prm, smooth(grains))
     else:
-        _accelerate_range(lo, hi, acc, frc, prm, g)
+        _accelerate_range(lo, hi, acc, frc, prm, grains)
 
 
 @inlined
-def _accelerate_range(lo, hi, acc, frc, prm, g):
+def _accelerate_range(lo, hi, acc, frc, prm, grains):
     """Accelerations [m/s^2] of disks lo..hi-1 from the forces `frc` [N] and gravity (and
-    their angular accelerations from the torques `g.trq`)."""
+    their angular accelerations from the torques `grains.trq`)."""
     g_d = prm.g_disks
-    spin_kick(g.omega, g.alpha, g.trq, g.radius, lo, hi, prm, 0.0, False)
+    spin_kick(grains.omega, grains.alpha, grains.trq, grains.radius, lo, hi, prm, 0.0, False)
     for i in range(lo, hi):
-        inv_m = 1.0 / mass_of(g.radius, i, prm.mass, prm.d)
+        inv_m = 1.0 / mass_of(grains.radius, i, prm.mass, prm.d)
         acc[i, 0] = frc[i, 0] * inv_m
         acc[i, 1] = frc[i, 1] * inv_m - g_d
 
 
 @threaded_kernel
-def _accelerate_parts(acc, frc, prm, g):
+def _accelerate_parts(acc, frc, prm, grains):
     for c in prange(prm.parts):
         lo, hi = part_bounds(acc.shape[0], prm.parts, c)
-        _accelerate_disks(lo, hi, acc, frc, prm, g)
+        _accelerate_disks(lo, hi, acc, frc, prm, grains)
 
 
 _accelerate_on_threads = threads_only(_accelerate_parts)
@@ -255,19 +255,20 @@ _accelerate_on_threads = threads_only(_accelerate_parts)
 @unit
 def accelerate_disks(st, prm, ws):
     """Accelerations of every free disk from the forces `ws.frc` [N] and gravity."""
-    g = grains_of(st, ws, 0.0, 0.0)
+    grains = grains_of(st, ws, 0.0, 0.0)
     if prm.parts == 1:
-        _accelerate_disks(0, st.pos.shape[0], st.acc, ws.frc, prm, g)
+        _accelerate_disks(0, st.pos.shape[0], st.acc, ws.frc, prm, grains)
     else:
-        _accelerate_on_threads(ws.threads, st.acc, ws.frc, prm, g)
+        _accelerate_on_threads(ws.threads, st.acc, ws.frc, prm, grains)
 
 
 @inlined
 def accelerate_spins(st, prm, ws):
     """Angular accelerations of every free disk from the torques `ws.trq` (nothing without
     friction); the 1988 step finds the disks' accelerations in its move."""
-    g = grains_of(st, ws, 0.0, 0.0)
-    spin_kick(g.omega, g.alpha, g.trq, g.radius, 0, st.pos.shape[0], prm, 0.0, False)
+    grains = grains_of(st, ws, 0.0, 0.0)
+    spin_kick(grains.omega, grains.alpha, grains.trq, grains.radius, 0, st.pos.shape[0], prm, 0.0,
+              False)  # fmt: skip
 
 
 @inlined
