@@ -161,6 +161,15 @@ class Layer(NamedTuple):
     mean_diameter: float  #: of the free disks [m]
 
 
+def _weighted_slope(weight: np.ndarray, y: np.ndarray, u: np.ndarray) -> float:
+    """The weighted least-squares slope du/dy [1/s], NaN if the heights do not spread."""
+    y_mean = np.sum(weight * y) / weight.sum()
+    spread = np.sum(weight * (y - y_mean) ** 2)
+    if spread <= 0:
+        return math.nan
+    return float(np.sum(weight * (y - y_mean) * (u - np.sum(weight * u) / weight.sum())) / spread)
+
+
 def central_layer(rheo: np.ndarray, area: np.ndarray, prm, layer: Layer) -> tuple[dict, dict]:
     """(measurements, profiles) of one interval from its (B,) records.RHEO sums and the
     disks' areas within each bin x dt [m^2 s] (records.PROFILE's `area`) [SI]."""
@@ -194,15 +203,7 @@ def central_layer(rheo: np.ndarray, area: np.ndarray, prm, layer: Layer) -> tupl
     c = rheo[central]
     sigma_yy = (c["cyy"].sum() + np.nan_to_num(kyy[central]).sum()) / area_time
     sigma_xy = (c["cxy"].sum() + np.nan_to_num(kxy[central]).sum()) / area_time
-    weight = rheo["mass"][held]
-    yc, uc = y[held], mean_vx[held]
-    y_mean = np.sum(weight * yc) / weight.sum()
-    spread = np.sum(weight * (yc - y_mean) ** 2)
-    shear_rate = (
-        float(np.sum(weight * (yc - y_mean) * (uc - np.sum(weight * uc) / weight.sum())) / spread)
-        if spread > 0
-        else math.nan
-    )
+    shear_rate = _weighted_slope(rheo["mass"][held], y[held], mean_vx[held])
     rho = prm.mass / (math.pi * prm.d * prm.d / 4.0)
     pressure = float(sigma_yy)
     inertial = (

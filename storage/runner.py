@@ -52,8 +52,8 @@ def origin_directory(config: RunConfig, run_dir: Path) -> Path:
 
 def started_simulation(config: RunConfig, run_dir: Path) -> tuple[Simulation, dict]:
     """The Simulation of `config` started from the checkpoint its run.start_from names, and
-    what the run records of its origin (directory, config hash, checkpoint time and
-    checksum)."""
+    what the run records of its origin (its id or directory as given, the directory, its
+    config hash, the checkpoint's time and file)."""
     spec = config.run.start_from
     assert spec is not None
     origin = origin_directory(config, run_dir)

@@ -158,22 +158,31 @@ def admit(config: RunConfig, settings: Settings, loc: list | None = None) -> Est
     return cost
 
 
-def admit_origin(config: RunConfig, registry: Registry, loc: list | None = None) -> None:
+def admit_origin(
+    config: RunConfig, registry: Registry, loc: list | None = None, loaded: dict | None = None
+) -> None:
     """Refuse a run.start_from this service cannot start from (422): it takes a run of its
-    own, by id, with a checkpoint at that time, of the same scene, particles and numerics."""
+    own, by id, with a checkpoint at that time, of the same scene, particles and numerics.
+    `loaded` keeps the origins read so far (a sweep's points share theirs)."""
     spec = config.run.start_from
     if spec is None:
         return
     where = ["body", *(loc or []), "run", "start_from"]
-    row = registry.get(spec.run) if re.fullmatch(RUN_ID, spec.run) else None
-    if row is None:
-        raise unprocessable([*where, "run"], f"no run {spec.run!r} on this service to start from")
+    loaded = {} if loaded is None else loaded
+    if (spec.run, spec.time) not in loaded:
+        row = registry.get(spec.run) if re.fullmatch(RUN_ID, spec.run) else None
+        if row is None:
+            raise unprocessable(
+                [*where, "run"], f"no run {spec.run!r} on this service to start from"
+            )
+        try:
+            origin = load_at(registry.run_dir(spec.run), spec.time)
+        except ValueError as err:
+            raise unprocessable([*where, "time"], f"run {spec.run} has {err}") from None
+        loaded[spec.run, spec.time] = (config_from_row(row), origin.state)
+    origin_config, origin_state = loaded[spec.run, spec.time]
     try:
-        origin = load_at(registry.run_dir(spec.run), spec.time)
-    except ValueError as err:
-        raise unprocessable([*where, "time"], f"run {spec.run} has {err}") from None
-    try:
-        started_from(config, config_from_row(row), origin.state)
+        started_from(config, origin_config, origin_state)
     except ValueError as err:
         raise unprocessable(where, str(err).removeprefix("run.start_from: ")) from None
 

@@ -39,8 +39,9 @@ def submit_sweep(body: SweepBody, registry: RegistryDep, settings: SettingsDep) 
     except ValueError as err:
         raise unprocessable(["body", "vary"], str(err)) from None
     costs = [admit(config, settings, ["vary", str(k)]) for k, (_, config) in enumerate(combos)]
+    origins: dict = {}
     for k, (_, config) in enumerate(combos):
-        admit_origin(config, registry, ["vary", str(k)])
+        admit_origin(config, registry, ["vary", str(k)], origins)
     cost = total(costs)
     admit_cost(cost, settings, ["vary"])
     try:
