@@ -1,7 +1,8 @@
 """Every interval value of the thesis scene (both modes, 2/15/40 kPa, 1 s), of a 10^4-disk
 partitioned run and of one scene of each extra (friction, sizes, both with the rheology, in
-either integrator; the event-driven method over all pairs and in cells, and a hand-over), as
-exact hex floats: two revisions that must agree bit for bit write equal files.
+either integrator; the linear dashpot; the event-driven method over all pairs and in cells,
+and a hand-over), as exact hex floats: two revisions that must agree bit for bit write equal
+files.
 
     python -m bench.fingerprint --out FILE          # this checkout
     python -m bench.fingerprint --compare A B       # the scenes and fields that differ
@@ -50,6 +51,12 @@ EXTRAS = {
                            "drive": {"overburden": 2000, "shear_speed_d_per_s": 10000},
                            "numerics": {"method": "event_driven"},
                            "run": {"duration": 0.02, "interval": 0.01}},
+    "dashpot-friction-polydisperse-cell": {
+        "scene": {"width": 16, "rows": 12, "cols": 13, "polydispersity": 0.2},
+        "particles": {"friction": 0.4, "restitution": 0.7},
+        "drive": {"overburden": 2000, "shear_speed_d_per_s": 2500},
+        "numerics": {"contact_law": "linear_dashpot", "dt": 2.5e-7},
+        "run": {"duration": 0.01, "interval": 0.005}},
     "auto": {"drive": {"overburden": 2000, "shear_speed_d_per_s": 8500},
                       "numerics": {"method": "auto"}, "run": {"duration": 0.05, "interval": 0.025}},
 }  # fmt: skip

@@ -3,8 +3,8 @@
 beside the published 2-D plane-shear law of da Cruz et al. (2005).
 
     python -m bench.rheology [--out bench/results] [--strain 40] [--min-duration 1] [--workers 2]
-        [--restitution 0.7] [--k-tangential K] [--frictions 0.4 0] [--speeds 300 500 ...]
-        [--name rheology]
+        [--restitution 0.7] [--k-tangential K] [--contact-law walton_braun] [--frictions 0.4 0]
+        [--speeds 300 500 ...] [--name rheology]
 
 Each point is one run of a cell 16 d wide with 24 rows of disks under 2 kPa (P d = 2 N/m, so
 K1 / (P d) = 22500: rigid grains), sheared at one speed, dt = 2.5e-7 s, for `strain` (u t / H,
@@ -61,15 +61,16 @@ def t95(dof: int) -> float:
 
 
 def cell(friction: float, speed: float, strain: float, min_duration: float,
-         restitution: float = 0.7, k_tangential: float | None = None) -> dict:  # fmt: skip
+         particles: dict | None = None, contact_law: str = "walton_braun") -> dict:  # fmt: skip
+    """A point's config: `particles` overrides the restitution 0.7 and k_t."""
+    particles = {"restitution": 0.7, "k_tangential": None, **(particles or {})}
     duration = max(strain * GAP_D / speed, min_duration)
     interval = round(duration / INTERVALS, 6)
     return {
         "scene": {"width": 16, "rows": 24, "cols": 13, "polydispersity": 0.2},
-        "particles": {"friction": friction, "restitution": restitution,
-                      "k_tangential": k_tangential},
+        "particles": {"friction": friction, **particles},
         "drive": {"shear_speed_d_per_s": speed, "overburden": 2000},
-        "numerics": {"dt": 2.5e-7},
+        "numerics": {"dt": 2.5e-7, "contact_law": contact_law},
         "run": {"duration": INTERVALS * interval, "interval": interval,
                 "warmup_intervals": WARMUP, "rheology": True},
     }  # fmt: skip
@@ -203,12 +204,15 @@ def main(argv=None) -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--restitution", type=float, default=0.7)
     parser.add_argument("--k-tangential", type=float, default=None, help="[N/m], default 2/7 K1")
+    parser.add_argument("--contact-law", default="walton_braun",
+                        help="numerics.contact_law of every point")  # fmt: skip
     parser.add_argument("--frictions", type=float, nargs="+", default=FRICTIONS)
     parser.add_argument("--speeds", type=float, nargs="+", default=SPEEDS_D_PER_S, help="[d/s]")
     parser.add_argument("--name", default="rheology", help="stem of the JSON and PNG files")
     args = parser.parse_args(argv)
     speeds = args.speeds
-    jobs = [cell(f, s, args.strain, args.min_duration, args.restitution, args.k_tangential)
+    particles = {"restitution": args.restitution, "k_tangential": args.k_tangential}
+    jobs = [cell(f, s, args.strain, args.min_duration, particles, args.contact_law)
             for f in args.frictions for s in speeds]  # fmt: skip
     with ProcessPoolExecutor(args.workers) as pool:
         done = list(pool.map(point, [*jobs, thesis_cell()]))
@@ -225,6 +229,7 @@ def main(argv=None) -> None:
         print("fit", json.dumps(series[str(friction)]["fit"]))
     doc = {"benchmark": "rheology", "strain": args.strain, "min_duration_s": args.min_duration,
            "restitution": args.restitution, "k_tangential": args.k_tangential,
+           "contact_law": args.contact_law,
            "series": series, "thesis_cell": done[-1],
            "published": {"source": "da Cruz et al., Phys. Rev. E 72, 021309 (2005), Eqs. 13-14",
                          "i_definition": "gamma_dot sqrt(m / P)",

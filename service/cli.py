@@ -79,8 +79,11 @@ def _cmd_summary(args) -> int:
     return 0
 
 
-def _k_unload(k_load: float, restitution: float | None, k_unload: float | None) -> float:
+def _k_unload(k_load: float, restitution: float | None, k_unload: float | None,
+              law: str) -> float:  # fmt: skip
     if k_unload is not None:
+        if law == "linear_dashpot":
+            raise ValueError("the linear dashpot has no unloading stiffness: give --restitution")
         return k_unload
     if restitution is None:
         raise ValueError("give --restitution or --k-unload")
@@ -95,7 +98,7 @@ def _cmd_collide(args) -> int:
     since = compile_notice(None)
     result = collide(
         args.k_load,
-        _k_unload(args.k_load, args.restitution, args.k_unload),
+        _k_unload(args.k_load, args.restitution, args.k_unload, args.contact_law),
         args.mass,
         args.dt,
         args.speed,
@@ -354,7 +357,11 @@ def _add_solver_commands(sub) -> None:
     p.add_argument("--diameter", type=float, default=0.001, help="disk diameter [m]")
     p.set_defaults(func=_cmd_collide)
 
-    p = sub.add_parser("calibrate", help="the K2 giving restitution E with this integrator")
+    p = sub.add_parser(
+        "calibrate",
+        help="the K2 (or the dashpot's restitution setting) giving "
+        "restitution E with this integrator and step",
+    )
     _collision_options(p)
     p.add_argument("--restitution", type=float, required=True, help="wanted e")
     p.set_defaults(func=_cmd_calibrate)

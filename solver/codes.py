@@ -18,9 +18,15 @@ class Choice(NamedTuple):
 CONTACT_LAWS = {
     "walton_braun": Choice(0, "the documented Walton-Braun hysteretic spring"),
     "snoflo1988": Choice(1, "the rule the thesis's program ran"),
+    "linear_dashpot": Choice(
+        2,
+        "a linear spring K1 with viscous normal damping set from the restitution, as in "
+        "da Cruz et al. 2005 and LAMMPS's gran/hooke",
+    ),
 }
 LAW_WALTON_BRAUN = CONTACT_LAWS["walton_braun"].code
 LAW_SNOFLO1988 = CONTACT_LAWS["snoflo1988"].code
+LAW_LINEAR_DASHPOT = CONTACT_LAWS["linear_dashpot"].code
 
 #: integrators (numerics.integrator)
 INTEGRATORS = {

@@ -15,19 +15,23 @@ import numpy as np
 
 from . import kinds
 from . import records as rec
-from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
-from .contact import unloading_force
+from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, LAW_LINEAR_DASHPOT, OK
+from .contact import contact_margin
 from .geometry import min_image
 from .jit import kernel
 from .kernel import snoflo1988_step, verlet_step
 from .params import Params, make_workspace
 from .sections import TANGENTIAL_RATIO
 from .state import all_pairs, new_state
-from .timestep import contact_time
+from .timestep import contact_time, damping_ratio
 
 _MAX_STEPS = 10_000_000
 #: wall disks per row of the cell the collision runs in (the walls stay out of reach)
 _CELL_WIDTH = 4
+
+
+def _dashpot(law: str) -> bool:
+    return CONTACT_LAWS[law].code == LAW_LINEAR_DASHPOT
 
 
 def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t=0.0, gap=0.0):
@@ -40,6 +44,7 @@ def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t
         k1=k1,
         k2=k2,
         plastic=1.0 - k1 / k2,
+        zeta=damping_ratio(math.sqrt(k1 / k2)) if _dashpot(law) else 0.0,
         period=_CELL_WIDTH * d,
         n_wall=_CELL_WIDTH,
         u=0.0,
@@ -87,7 +92,7 @@ def _collide(st, prm, ws, info, speed, wall):
     """Step until the contact of pair 0 ends; returns (restitution, contact time [s],
     max overlap [m], steps), NaNs if it never ends or a step fails."""
     h = st.pair_hist
-    f_prev = 0.0
+    margin_prev = 0.0
     max_overlap = 0.0
     touched = False
     # forces are evaluated at the end of a Verlet step but at the start of a 1988 step
@@ -103,18 +108,18 @@ def _collide(st, prm, ws, info, speed, wall):
         if status != OK:
             break
         t = st.clock[0].t
-        force = h[0].f
+        margin = contact_margin(s_eval, h[0].f, h[0].d0, prm.law, prm.d, prm.k2)
         if prm.d - s_eval > max_overlap:
             max_overlap = prm.d - s_eval
-        if force > 0.0:
+        if margin > 0.0:
             touched = True
         elif touched:
-            # the force is linear in the overlap here: interpolate its zero crossing
-            raw = unloading_force(s_eval, h[0].d0, prm.law, prm.d, prm.k2)
-            t_end = t - prm.dt + prm.dt * f_prev / (f_prev - raw) if f_prev > raw else t
+            # the margin is linear in the overlap here: interpolate its zero crossing
+            t_end = t - prm.dt + prm.dt * margin_prev / (margin_prev - margin) if (
+                margin_prev > margin) else t  # fmt: skip
             rebound = st.vel[0, 1] if wall else st.vel[1, 0] - st.vel[0, 0]
             return rebound / speed, t_end - dt_lag, max_overlap, step + 1
-        f_prev = force
+        margin_prev = margin
     return math.nan, math.nan, max_overlap, _MAX_STEPS
 
 
@@ -154,9 +159,22 @@ def collide(
         "max_overlap": float(overlap),
         "steps": int(steps),
         "analytic_restitution": math.sqrt(k_load / k_unload),
-        "analytic_contact_time": contact_time(mu, k_load, k_unload),
-        "analytic_max_overlap": speed * math.sqrt(mu / k_load),
+        "analytic_contact_time": contact_time(mu, k_load, k_unload, contact_law),
+        "analytic_max_overlap": max_overlap(speed, mu, k_load, k_unload, contact_law),
     }
+
+
+def max_overlap(speed: float, mu: float, k_load: float, k_unload: float, law: str) -> float:
+    """Deepest overlap of a head-on collision at speed V [m/s], reduced mass mu [kg] [m]:
+    V sqrt(mu / K1) on the loading spring; with the dashpot's damping ratio zeta, that times
+    exp(-zeta atan(sqrt(1 - zeta^2) / zeta) / sqrt(1 - zeta^2)), the damped oscillation's
+    first turn."""
+    undamped = speed * math.sqrt(mu / k_load)
+    if not _dashpot(law) or k_unload == k_load:
+        return undamped
+    zeta = damping_ratio(math.sqrt(k_load / k_unload))
+    root = math.sqrt(1.0 - zeta * zeta)
+    return undamped * math.exp(-zeta * math.atan(root / zeta) / root)
 
 
 def calibrate(
@@ -169,7 +187,9 @@ def calibrate(
     wall: bool = False,
     speed: float = 1.0,
 ) -> dict:
-    """The K2 for which the simulated collision has the wanted restitution (bisection on K1/K2)."""
+    """The K2 for which the simulated collision has the wanted restitution (bisection on K1/K2);
+    for the linear dashpot, the restitution to configure (`restitution_setting`, whose
+    damping gives the wanted restitution with this integrator and step)."""
     if not 0 < restitution <= 1:
         raise ValueError(f"restitution must be in (0, 1], got {restitution}")
 
@@ -191,6 +211,8 @@ def calibrate(
         else:
             hi = mid
     ratio = 0.5 * (lo + hi)
+    if _dashpot(contact_law):
+        return {"restitution_setting": math.sqrt(ratio), "restitution": measured(ratio)}
     return {
         "k_unload": k_load / ratio,
         "k_ratio": ratio,

@@ -28,7 +28,15 @@ from .sections import (
     SceneConfig,
     Section,
 )
-from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio, contact_time, estimated_ratio
+from .timestep import (
+    STABILITY_MARGIN,
+    AutoStep,
+    auto_ratio,
+    contact_time,
+    damping_ratio,
+    estimated_ratio,
+    stable_step,
+)
 
 
 class RunConfig(Section):
@@ -68,6 +76,7 @@ class RunConfig(Section):
                 "run.rheology = false needs disks of one size: the solid fraction of a "
                 "polydisperse run is measured with the rheology's area sums"
             )
+        limits.check_contact_law(self)
         limits.check_schedule(self)
         if self.numerics.method != "soft":
             method_choice.check_event_driven(self)
@@ -87,8 +96,8 @@ class RunConfig(Section):
             raise ValueError(
                 f"numerics.dt = {self.numerics.dt:g} s is dt/t_c = {self.dt_over_tc:.3g}, "
                 "above the "
-                f"{self.numerics.integrator} stability limit {limit:.3g} (omega_max dt < 2 for "
-                f"K2 = {self.particles.k2:.4g} N/m {self._lightest_contact}): use dt <= "
+                f"{self.numerics.integrator} stability limit {limit:.3g} ({self._stiffest_spring} "
+                f"{self._lightest_contact}): use dt <= "
                 f"{limit * self.contact_time:.3g} s, or numerics.check_stability = false"
             )
         return self
@@ -118,9 +127,21 @@ class RunConfig(Section):
         d = self.particles.diameter
         return self.drive.overburden * self.scene.width * d * d / self.drive.gravity
 
+    @property
+    def dashpot(self) -> bool:
+        """Whether the contact law is the linear spring-dashpot."""
+        return self.numerics.contact_law == "linear_dashpot"
+
+    @property
+    def damping_ratio(self) -> float:
+        """Normal damping ratio zeta of the linear dashpot, from the restitution; 0 for the
+        hysteretic laws [-]."""
+        return damping_ratio(self.restitution) if self.dashpot else 0.0
+
     def contact_time_for(self, reduced_mass: float) -> float:
-        """Contact time of reduced mass mu [kg] on this config's springs [s]."""
-        return contact_time(reduced_mass, self.particles.k_load, self.particles.k2)
+        """Contact time of reduced mass mu [kg] on this config's contact law [s]."""
+        return contact_time(reduced_mass, self.particles.k_load, self.particles.k2,
+                            self.numerics.contact_law)  # fmt: skip
 
     @property
     def contact_time(self) -> float:
@@ -194,22 +215,33 @@ class RunConfig(Section):
 
     @property
     def stability_limit(self) -> float:
-        """Largest dt/t_c: omega_max dt = 2 for K2 and the lightest contact's reduced mass,
-        mu = m/2 between free disks unless the top block is lighter (Verlet's linear limit) [-].
+        """Largest dt/t_c: Verlet's linear limit (solver.timestep.stable_step) for the stiffest
+        normal spring (K2, or K1 of the dashpot with its damping) and the lightest contact's
+        reduced mass, mu = m/2 between free disks unless the top block is lighter [-].
 
         With dispersity the lightest pair is two of the smallest disks, (1 - w) d across, whose
         stiffness scales with their reduced radius; with friction the tangential spring with
         both disks' rotation may be stiffer still."""
+        k = self.particles.k_load if self.dashpot else self.particles.k2
         mu = min(0.5 * self.particles.mass, self.block_reduced_mass)
-        omega = math.sqrt(self.particles.k2 / mu)
+        omega = math.sqrt(k / mu)
         w = self.scene.polydispersity
         if w > 0.0:
-            omega = max(omega, math.sqrt(self.particles.k2 / (0.5 * self.particles.mass * (1 - w))))
+            omega = max(omega, math.sqrt(k / (0.5 * self.particles.mass * (1 - w))))
+        dt = stable_step(omega, self.damping_ratio)
         if self.particles.friction > 0.0:
             # 1/m_t = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j = 6/m for two equal uniform disks
             small = (1 - w) ** 2 * self.particles.mass
-            omega = max(omega, math.sqrt(self.particles.kt * (1 - w) * 6.0 / small))
-        return 2.0 / omega / self.contact_time
+            dt = min(dt, stable_step(math.sqrt(self.particles.kt * (1 - w) * 6.0 / small), 0.0))
+        return dt / self.contact_time
+
+    @property
+    def _stiffest_spring(self) -> str:
+        if self.dashpot:
+            return (f"omega_max dt < {stable_step(1.0, self.damping_ratio):.3g} for "
+                    f"K1 = {self.particles.k_load:.4g} N/m and damping ratio "
+                    f"{self.damping_ratio:.3g}")  # fmt: skip
+        return f"omega_max dt < 2 for K2 = {self.particles.k2:.4g} N/m"
 
     @property
     def _lightest_contact(self) -> str:
@@ -256,8 +288,9 @@ class RunConfig(Section):
 
     @property
     def restitution(self) -> float:
-        """Binary-collision restitution e = sqrt(K1/K2) [-]: the soft law's, which the
-        event-driven method applies along the normal."""
+        """Binary-collision restitution e = sqrt(K1/K2) [-]: the soft law's (the dashpot's
+        K2 is K1 / e^2, carrying only e), which the event-driven method applies along the
+        normal."""
         return math.sqrt(self.particles.k_load / self.particles.k2)
 
     @property
@@ -313,7 +346,11 @@ class RunConfig(Section):
             "n_free": self.n_free,
             "shear_speed": self.shear_speed,
             "shear_speed_d_per_s": self.shear_speed / self.particles.diameter,
-            "k_unload": self.particles.k2,
+            **(
+                {"damping_ratio": self.damping_ratio}
+                if self.dashpot
+                else {"k_unload": self.particles.k2}
+            ),
             "top_mass": self.top_mass,
             "contact_time": self.contact_time,
             "contact_time_wall": self.contact_time_for(self.particles.mass),

@@ -2,8 +2,9 @@
 
 A law is its code and description in solver.codes (CONTACT_LAWS, from which the config's
 choices are derived) and three functions here, side by side: its force on a pair's history
-(`pair_force`), the energy its contacts store (`stored_energy`) and its unloading line
-(`unloading_force`, whose zero crossing ends a contact). Each dispatches on the law's code.
+(`pair_force`), the energy its contacts store (`stored_energy`) and the measure whose zero
+crossing ends a contact (`contact_margin`). Each dispatches on the law's code. Its contact
+time and stable step are solver.timestep's (plain Python, for the config).
 
 Walton, O. R. & Braun, R. L. (1986), "Viscosity, granular-temperature, and stress calculations
 for shearing assemblies of inelastic, frictionless disks", J. Rheol. 30, 949: a hysteretic
@@ -13,13 +14,19 @@ unloading/re-loading line through the plastic offset delta_0 = delta_max (1 - K1
 `snoflo1988` is the rule the thesis's program ran: the plastic offset is dropped whenever the
 pair approaches, and re-loading below the old maximum follows K2 * delta.
 
+`linear_dashpot` is the linear spring-dashpot of da Cruz et al. (2005), Phys. Rev. E 72,
+021309, and of LAMMPS's gran/hooke: F = K1 delta + eta d(delta)/dt while delta > 0, with
+eta = 2 zeta sqrt(mu K1) for the pair's reduced mass mu and the damping ratio zeta of the
+wanted restitution (solver.timestep.damping_ratio). The force is not clipped: near the end of
+a contact it pulls, as LAMMPS's does, and the contact ends at delta = 0.
+
 The laws are scalar functions of one pair's history (dmax, d0, s1, s2, f): they take it and
 return its next value, so the per-pair loop passes no arrays (see jit.py).
 """
 
 import math
 
-from .codes import LAW_WALTON_BRAUN
+from .codes import LAW_LINEAR_DASHPOT, LAW_SNOFLO1988, LAW_WALTON_BRAUN
 from .jit import inlined
 
 
@@ -80,38 +87,87 @@ def snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2, plastic):
 
 
 @inlined
-def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic):
+def linear_dashpot(s, s1, f_prev, d, k1, v_n, eta, h):
+    """Linear spring-dashpot force at separation s < d [m], approach speed v_n [m/s] and
+    damping coefficient eta [kg/s], given the previous separation s1 and force f_prev, after a
+    move of h [s].
+
+    Returns (force [N], may be negative; energy dissipated [J]): the pair work, trapezoidal in
+    the forces applied over the move (as the integrators apply them), less the change of the
+    stored energy K1 delta^2 / 2. On first touch the force jumps from zero and the move is
+    v_n h (s1 is the separation of an older evaluation then).
+    """
+    delta = d - s
+    force = k1 * delta + eta * v_n
+    if s1 < d:
+        moved = s1 - s
+        delta_prev = d - s1
+    else:
+        moved = v_n * h
+        delta_prev = 0.0
+    lost = 0.5 * (f_prev + force) * moved - 0.5 * k1 * (delta * delta - delta_prev * delta_prev)
+    return force, lost
+
+
+@inlined
+def damping_coefficient(zeta, reduced_mass, k1):
+    """The dashpot's eta = 2 zeta sqrt(mu K1) [kg/s] for a pair of reduced mass mu [kg]."""
+    return 2.0 * zeta * math.sqrt(reduced_mass * k1)
+
+
+@inlined
+def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic, v_n, eta, h):
     """Force of a pair at centre distance s [m], given its history; advances the history.
 
-    `plastic` = 1 - K1/K2. Returns (force [N] >= 0, counted as an active contact,
-    dissipated [J], new dmax, new d0, new s1, new s2, new f). Called once per force evaluation
-    for every pair within d or within d at the previous evaluation, and only then.
+    `plastic` = 1 - K1/K2; v_n [m/s], eta [kg/s] and h [s] are the linear dashpot's approach
+    speed, damping coefficient and the move since the last evaluation (unused by the other
+    laws). Returns (force [N], >= 0 but for the
+    dashpot's; counted as an active contact; dissipated [J]; new dmax, d0, s1, s2, f). Called
+    once per force evaluation for every pair within d or within d at the previous
+    evaluation, and only then.
     """
     if s >= d:
         lost = 0.0
-        if law != LAW_WALTON_BRAUN and f_prev > 0.0:
-            # the 1988 bookkeeping closes the contact: work down to delta = 0
-            lost = stored_energy(f_prev, law, k2) - 0.5 * f_prev * (d - s1)
+        if law == LAW_SNOFLO1988:
+            if f_prev > 0.0:  # the 1988 bookkeeping closes the contact: work down to delta = 0
+                lost = stored_energy(f_prev, s1, law, d, k1, k2) - 0.5 * f_prev * (d - s1)
+        elif law == LAW_LINEAR_DASHPOT and s1 < d:
+            # released within the move: its work, trapezoidal in the forces applied, less
+            # the energy its spring held
+            delta_prev = d - s1
+            lost = 0.5 * k1 * delta_prev * delta_prev - 0.5 * f_prev * (s - s1)
         return 0.0, False, lost, 0.0, 0.0, s, s1, 0.0
     if law == LAW_WALTON_BRAUN:
         raw, dmax, d0, lost = walton_braun(s, dmax, d0, d, k1, k2, plastic)
         active = raw > 0.0
-    else:
+    elif law == LAW_SNOFLO1988:
         raw, dmax, d0, lost = snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2, plastic)
         active = raw >= 0.0
+    else:
+        force, lost = linear_dashpot(s, s1, f_prev, d, k1, v_n, eta, h)
+        return force, True, lost, 0.0, 0.0, s, s1, force
     force = raw if raw > 0.0 else 0.0
     return force, active, lost, dmax, d0, s, s1, force
 
 
 @inlined
-def stored_energy(f, law, k2):
-    """Energy a contact of force f >= 0 [N] returns if unloaded now [J]: both laws unload on
-    the K2 line, so F^2 / (2 K2)."""
+def stored_energy(f, s, law, d, k1, k2):
+    """Energy a contact of force f [N] at separation s [m] returns if unloaded now [J]: the
+    hysteretic laws unload on the K2 line, F^2 / (2 K2); the dashpot's spring holds
+    K1 delta^2 / 2."""
+    if law == LAW_LINEAR_DASHPOT:
+        delta = d - s
+        return 0.5 * k1 * delta * delta if delta > 0.0 else 0.0
     return f * f / (2.0 * k2)
 
 
 @inlined
-def unloading_force(s, d0, law, d, k2):
-    """The force on the unloading line at separation s [m] with plastic offset d0 [m], negative
-    once the disks have separated past it [N] (its zero crossing ends the contact)."""
+def contact_margin(s, f, d0, law, d, k2):
+    """How far a contact at separation s [m] with force f [N] and plastic offset d0 [m] is
+    from its end, linear in s near it and <= 0 once ended: the hysteretic laws' force, on the
+    unloading line once it is zero [N]; the dashpot's overlap d - s [m]."""
+    if law == LAW_LINEAR_DASHPOT:
+        return d - s
+    if f > 0.0:
+        return f
     return k2 * (d - s - d0)

@@ -18,16 +18,19 @@ import math
 import numpy as np
 from numba import prange
 
-from .contact import pair_force, stored_energy
+from .codes import LAW_LINEAR_DASHPOT
+from .contact import damping_coefficient, pair_force, stored_energy
 from .geometry import min_image, wall_position
 from .grains import (
     add_torque,
+    approach_speed,
     clear_torques,
     equal_smooth,
     gather_torque,
     grains_of,
     pair_law,
     radius_of,
+    reduced_mass,
     smooth,
     spill_torque,
     tangential_energy,
@@ -104,8 +107,12 @@ def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, grains):
     if h.s1 >= reach and r2 >= reach * reach:
         return False, 0.0, 0.0, 0.0, reach, False, 0.0, 0.0
     s = math.sqrt(r2)
+    v_n = eta = 0.0
+    if prm.law == LAW_LINEAR_DASHPOT and s < reach:
+        v_n = approach_speed(grains, i, j, n_free, prm, top, dx / s, dy / s)
+        eta = damping_coefficient(prm.zeta, reduced_mass(grains.radius, i, j, n_free, prm), k1)
     force, active, lost, h.dmax, h.d0, h.s1, h.s2, h.f = pair_force(
-        s, h.dmax, h.d0, h.s1, h.s2, h.f, prm.law, reach, k1, k2, prm.plastic
+        s, h.dmax, h.d0, h.s1, h.s2, h.f, prm.law, reach, k1, k2, prm.plastic, v_n, eta, grains.h
     )
     scale = force / s  # zero force adds exact zeros
     fx, fy, ft, slid = tangential_force(grains, p, i, j, n_free, prm, top, kt, dx / s, dy / s,
@@ -359,17 +366,17 @@ def evaluate_forces(st, prm, ws, h, half):
 
 @kernel
 def stored_elastic_energy(st, prm):
-    """Energy the contacts would return if unloaded now, sum of F^2 / (2 K2), and with
-    friction that of the tangential springs, k_t xi^2 / 2 [J]."""
+    """Energy the contacts would return if unloaded now (solver.contact.stored_energy), and
+    with friction that of the tangential springs, k_t xi^2 / 2 [J]."""
     total = 0.0
     hist, pair_i, pair_j = st.pair_hist, st.pair_i, st.pair_j
     n_free = st.pos.shape[0]
     n_pairs = st.counters[0].n_pairs
     for p in range(n_pairs):
-        f = hist[p].f
-        if f > 0.0:
-            _, _, k2, _ = pair_law(st.radius, pair_i[p], pair_j[p], n_free, prm.d, prm.k1,
-                                   prm.k2, prm.k_t)  # fmt: skip
-            total += stored_energy(f, prm.law, k2)
+        h = hist[p]
+        if h.s1 < prm.reach:  # within reach at the last evaluation
+            reach, k1, k2, _ = pair_law(st.radius, pair_i[p], pair_j[p], n_free, prm.d, prm.k1,
+                                        prm.k2, prm.k_t)  # fmt: skip
+            total += stored_energy(h.f, h.s1, prm.law, reach, k1, k2)
     return total + tangential_energy(st.pair_tan, st.omega, pair_i, pair_j, st.radius, n_free,
                                      n_pairs, prm)  # fmt: skip

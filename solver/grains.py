@@ -117,6 +117,41 @@ def radius_of(radius, i, d):
     return radius[i]
 
 
+@inlined
+def reduced_mass(radius, i, j, n_free, prm):
+    """Reduced mass of free disk i and body j [kg]: m_i m_j / (m_i + m_j) for a free disk,
+    m_i against the fixed floor, m_i m_top / (m_i + m_top) against the top block."""
+    mi = mass_of(radius, i, prm.mass, prm.d)
+    if j < n_free:
+        mj = mass_of(radius, j, prm.mass, prm.d)
+        return mi * mj / (mi + mj)
+    if j < n_free + prm.n_wall:
+        return mi
+    return mi * prm.m_top / (mi + prm.m_top)
+
+
+# --- velocities -----------------------------------------------------------------------------
+@inlined
+def centre_velocity(grains, k, n_free, prm, top):
+    """Mean velocity over the move of body k's centre [m/s]: a free disk's v + a half, a
+    floor disk's 0, a top-block disk's (u, v_top + a_top half)."""
+    if k < n_free:
+        return (grains.vel[k, 0] + grains.acc[k, 0] * grains.half,
+                grains.vel[k, 1] + grains.acc[k, 1] * grains.half)  # fmt: skip
+    if k < n_free + prm.n_wall:
+        return 0.0, 0.0
+    return prm.u, top.vy + top.ay * grains.half
+
+
+@inlined
+def approach_speed(grains, i, j, n_free, prm, top, nx, ny):
+    """Rate at which free disk i and body j close along the unit vector (nx, ny) from i to j,
+    (v_i - v_j) . n, from the mean velocities over the move [m/s]."""
+    vxi, vyi = centre_velocity(grains, i, n_free, prm, top)
+    vxj, vyj = centre_velocity(grains, j, n_free, prm, top)
+    return (vxi - vxj) * nx + (vyi - vyj) * ny
+
+
 # --- friction -------------------------------------------------------------------------------
 @unit
 def tangential_force(grains, p, i, j, n_free, prm, top, kt, nx, ny, fxn, fyn, fn):
@@ -132,33 +167,25 @@ def tangential_force(grains, p, i, j, n_free, prm, top, kt, nx, ny, fxn, fyn, fn
     -h / 2 when they were already kicked by a h (the 1988 scheme).
     """
     tan, omega, alpha, radius = grains.tan, grains.omega, grains.alpha, grains.radius
-    vel, acc, h, half = grains.vel, grains.acc, grains.h, grains.half
+    half = grains.half
     if not has(omega):
         return fxn, fyn, 0.0, 0.0
     ri = radius_of(radius, i, prm.d)
-    vxi = vel[i, 0] + acc[i, 0] * half
-    vyi = vel[i, 1] + acc[i, 1] * half
+    vxi, vyi = centre_velocity(grains, i, n_free, prm, top)
     wi = omega[i] + alpha[i] * half
+    vxj, vyj = centre_velocity(grains, j, n_free, prm, top)
     if j < n_free:
         rj = radius_of(radius, j, prm.d)
-        vxj = vel[j, 0] + acc[j, 0] * half
-        vyj = vel[j, 1] + acc[j, 1] * half
         wj = omega[j] + alpha[j] * half
     else:
         rj = 0.5 * prm.d
         wj = 0.0
-        if j < n_free + prm.n_wall:
-            vxj = 0.0
-            vyj = 0.0
-        else:
-            vxj = prm.u
-            vyj = top.vy + top.ay * half
     # the contact point of i moves with v_i + w_i r_i t, that of j with v_j - w_j r_j t
     v_t = (vyj - vyi) * nx - (vxj - vxi) * ny - (wi * ri + wj * rj)
     before = tan[p]
-    stretch = before + v_t * h
+    stretch = before + v_t * grains.h
     ft = -kt * stretch
-    limit = prm.mu_p * fn
+    limit = prm.mu_p * abs(fn)  # the dashpot's pulling contacts too, as in LAMMPS
     lost = 0.0
     if abs(ft) > limit:  # the slider: the spring held at the Coulomb limit
         ft = math.copysign(limit, ft)

@@ -27,6 +27,15 @@ BYTES_PER_INTERVAL = 3000
 BYTES_PER_BIN, BYTES_PER_BIN_INTERVAL = 40, 32
 
 
+def check_contact_law(config: RunConfig) -> None:
+    """The linear dashpot has no unloading stiffness: its damping is set by the restitution."""
+    if config.dashpot and config.particles.k_unload is not None:
+        raise ValueError(
+            "numerics.contact_law = 'linear_dashpot' has no unloading stiffness: give "
+            "particles.restitution (its damping follows from it), not particles.k_unload"
+        )
+
+
 def check_schedule(config: RunConfig) -> None:
     """Refuse durations, intervals and output times that make no schedule."""
     rn = config.run

@@ -25,8 +25,9 @@ class Params(NamedTuple):
     d: float  #: disk diameter [m]
     mass: float  #: disk mass [kg]
     k1: float  #: loading stiffness K1 [N/m]
-    k2: float  #: unloading stiffness K2 [N/m]
+    k2: float  #: unloading stiffness K2 [N/m]; the linear dashpot's K1 / e^2 carries only e
     plastic: float  #: 1 - K1/K2 [-]
+    zeta: float  #: normal damping ratio of the linear dashpot [-] (0 for the other laws)
     period: float  #: cell period L = W d [m]
     n_wall: int  #: wall disks per row W [-]
     u: float  #: imposed horizontal speed of the top block [m/s]
@@ -60,6 +61,7 @@ def make_params(config: RunConfig) -> Params:
         k1=p.k_load,
         k2=p.k2,
         plastic=1.0 - p.k_load / p.k2,
+        zeta=config.damping_ratio,
         period=config.scene.width * d,
         n_wall=config.scene.width,
         u=config.shear_speed,

@@ -92,7 +92,7 @@ def _sample_contacts(rheo, st, prm, contacts, weight):
         contacts[i] = 0
     for p in range(st.counters[0].n_pairs):
         fn = st.pair_hist[p].f
-        if fn <= 0.0:
+        if fn == 0.0:  # force-free (the dashpot's pulling contacts bear force too)
             continue
         i = st.pair_i[p]
         j = st.pair_j[p]
@@ -117,7 +117,7 @@ def _sample_contacts(rheo, st, prm, contacts, weight):
             q.cxy += fx * dy * weight
             q.cyx += fy * dx * weight
             q.contacts += weight
-            if prm.mu_p > 0.0 and abs(ft) >= prm.mu_p * fn * (1.0 - SLIDING_TOLERANCE):
+            if prm.mu_p > 0.0 and abs(ft) >= prm.mu_p * abs(fn) * (1.0 - SLIDING_TOLERANCE):
                 q.sliding += weight
         contacts[i] += 1
         if j < n_free:

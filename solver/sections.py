@@ -100,13 +100,15 @@ class ParticlesConfig(Section):
         None,
         ge=0.01,
         le=1.0,
-        description="binary-collision restitution e; sets K2 = K1 / e^2 (default 0.7) [-]",
+        description="binary-collision restitution e; sets K2 = K1 / e^2, or the linear "
+        "dashpot's damping (default 0.7) [-]",
     )
     k_unload: float | None = Field(
         None,
         ge=1e-6,
         le=1e14,
-        description="unloading stiffness K2 >= K1, instead of restitution [N/m]",
+        description="unloading stiffness K2 >= K1 of the hysteretic laws, instead of "
+        "restitution [N/m]",
     )
     friction: float = Field(
         0.0,

@@ -169,7 +169,7 @@ class _DirectoryRun:
         wall_vel[prm.n_wall :] = (prm.u, top["vy"])
         listed = slice(0, s.n_pairs)
         force = s.pair_hist["f"][listed]
-        touching = force > 0.0
+        touching = force != 0.0  # the linear dashpot's pulling contacts bear force too
         contacts = (s.pair_i[listed][touching].copy(), s.pair_j[listed][touching].copy(),
                     force[touching].copy())  # fmt: skip
         self.frames += 1

@@ -89,6 +89,15 @@ def test_collide_and_calibrate_json(capsys):
     assert json.loads(capsys.readouterr().out)["k_ratio"] == pytest.approx(0.45, abs=0.003)
 
 
+def test_collide_with_the_dashpot_takes_a_restitution_only(capsys):
+    dashpot = ["collide", "--contact-law", "linear_dashpot", "--json"]
+    assert main([*dashpot, "--restitution", "0.7"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["contact_time"] == pytest.approx(r["analytic_contact_time"], rel=0.02)
+    assert main([*dashpot, "--k-unload", "100000"]) == 2
+    assert "no unloading stiffness" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_the_readme_main_job_runs_the_thesis_sweep(tmp_path):
     """`snoflo demo` as the README runs it (shortened runs): the table-1 sweep through the

@@ -55,3 +55,43 @@ def test_calibration_recovers_the_thesis_ratio():
     assert result["k_ratio"] == pytest.approx(0.45, abs=0.003)
     assert result["restitution"] == pytest.approx(0.7, abs=1e-9)
     assert calibrate(0.7, K1, M, DT, "verlet")["k_ratio"] == pytest.approx(0.49, abs=0.001)
+
+
+#: damping ratio of e = 0.7, -ln e / sqrt(pi^2 + ln^2 e), by hand
+ZETA_07 = 0.1128085
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_dashpot_collision_has_its_closed_forms(wall):
+    """Restitution e and contact time pi / (omega sqrt(1 - zeta^2)) at every touch phase; the
+    force jumps by the damper's eta v at touch and at release, so the error is at most one
+    step of it, 2 zeta omega dt, and the contact time is off by less than a step."""
+    mu = M if wall else 0.5 * M
+    omega = math.sqrt(K1 / mu)
+    t_c = math.pi / (omega * math.sqrt(1.0 - ZETA_07**2))
+    for k in range(8):
+        r = collide(K1, K1 / 0.49, M, DT, 1.0, "verlet", "linear_dashpot", wall, phase=k / 8)
+        assert abs(r["restitution"] - 0.7) <= 2.0 * ZETA_07 * omega * DT, k
+        assert abs(r["contact_time"] - t_c) <= DT, k
+        assert r["max_overlap"] == pytest.approx(r["analytic_max_overlap"], rel=0.01)
+    assert r["analytic_contact_time"] == pytest.approx(t_c, rel=1e-6)
+    # the damped oscillation's first turn, by hand: exp(-zeta atan(sqrt(1 - z^2) / z) /
+    # sqrt(1 - z^2)) = 0.84747 of the undamped V sqrt(mu / K1)
+    assert r["analytic_max_overlap"] == pytest.approx(0.84747 / omega, rel=1e-4)
+
+
+def test_dashpot_under_the_1988_scheme_is_first_order():
+    def mean_error(dt):
+        return np.mean([collide(K1, K1 / 0.49, M, dt, 1.0, "snoflo1988", "linear_dashpot",
+                                phase=k / 8)["restitution"] - 0.7 for k in range(8)])  # fmt: skip
+
+    errors = [mean_error(dt) for dt in (2e-7, 1e-7, 5e-8)]
+    np.testing.assert_allclose(np.array(errors[:-1]) / errors[1:], 2.0, rtol=0.1)
+
+
+def test_calibration_gives_the_dashpot_restitution_setting():
+    result = calibrate(0.7, K1, M, DT, "snoflo1988", "linear_dashpot")
+    assert result["restitution"] == pytest.approx(0.7, abs=1e-9)
+    assert result["restitution_setting"] < 0.7  # the scheme's error adds restitution
+    setting = calibrate(0.7, K1, M, DT, "verlet", "linear_dashpot")["restitution_setting"]
+    assert setting == pytest.approx(0.7, abs=2.0 * ZETA_07 * math.sqrt(2 * K1 / M) * DT)

@@ -1,10 +1,12 @@
 """Config validation: defaults are the thesis, bad input names its field and bound."""
 
 import json
+import math
 import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from pydantic import ValidationError
 
@@ -46,6 +48,16 @@ def test_alternative_spellings_give_the_same_run():
         ({"run": {"duration": 1.0, "interval": 0.3}}, "run.duration", "whole number"),
         ({"particles": {"k_unload": 1000}}, "particles.k_unload", "must be >= particles.k_load"),
         ({"particles": {"restitution": 0.5, "k_unload": 2e5}}, "particles.restitution", "not both"),
+        (
+            {"numerics": {"contact_law": "linear_dashpot"}, "particles": {"k_unload": 2e5}},
+            "particles.k_unload",
+            "no unloading stiffness",
+        ),
+        (
+            {"numerics": {"contact_law": "linear_dashpot", "dt": 4.5e-6}},
+            "numerics.dt",
+            "damping ratio 0.113",
+        ),
         ({"scene": {"rows": 10000, "cols": 1000, "width": 1000}}, "free disks", "exceeds"),
         (
             {"numerics": {"dt": 1e-3}, "run": {"duration": 1e4, "interval": 1e4}},
@@ -108,6 +120,30 @@ def test_derived_values_are_exposed():
     assert d["contact_time_wall"] == pytest.approx(8.9012e-6, rel=1e-4)
     assert d["dt_over_tc"] == pytest.approx(0.015888, rel=1e-4)
     assert d["stability_limit"] == pytest.approx(0.5243, rel=1e-3)
+
+
+def _spectral_radius(omega_dt: float, zeta: float) -> float:
+    """Growth per step of the damped spring x'' = -x - 2 zeta x' (omega = 1) under velocity
+    Verlet with the damping on the move's mean velocity v + a dt / 2, as the kernels step it."""
+    h = omega_dt
+    columns = []
+    for x, v, a in np.eye(3):
+        x1 = x + h * v + 0.5 * h * h * a
+        a1 = -x1 - 2.0 * zeta * (v + 0.5 * h * a)
+        columns.append((x1, v + 0.5 * h * (a + a1), a1))
+    return float(max(abs(np.linalg.eigvals(np.array(columns).T))))
+
+
+def test_dashpot_contact_time_and_stability_limit():
+    config = RunConfig.model_validate({"numerics": {"contact_law": "linear_dashpot"}})
+    d = config.derived()
+    assert "k_unload" not in d and d["damping_ratio"] == pytest.approx(0.1128085, rel=1e-6)
+    omega = math.sqrt(45000.0 / 2.5e-7)  # two free disks, mu = m / 2
+    assert d["contact_time"] == pytest.approx(math.pi / omega / math.sqrt(1 - 0.1128085**2))
+    # the limit is where the step's amplification first exceeds one
+    limit = d["stability_limit"] * d["contact_time"] * omega
+    assert _spectral_radius(0.999 * limit, d["damping_ratio"]) <= 1.0 + 1e-12
+    assert _spectral_radius(1.001 * limit, d["damping_ratio"]) > 1.0 + 1e-6
 
 
 @pytest.mark.slow

@@ -29,6 +29,24 @@ def test_too_large_a_step_fails_with_its_cause(integrator, law, speed, overburde
     assert "dt/t_c = 0.953" in str(failure) and failure.time <= 0.05
 
 
+@pytest.mark.parametrize("integrator", ["verlet", "snoflo1988"])
+def test_too_large_a_step_fails_with_its_cause_with_the_dashpot(integrator):
+    config = thesis(
+        numerics={
+            "integrator": integrator,
+            "contact_law": "linear_dashpot",
+            "dt": 6e-6,
+            "check_stability": False,
+        },
+        drive={"shear_speed_d_per_s": 10000, "overburden": 40000},
+        run={"duration": 0.05, "interval": 0.05},
+    )
+    with pytest.raises(SolverFailure) as caught:
+        run_config(config)
+    assert caught.value.cause in CAUSES
+    assert f"dt/t_c = {6e-6 / config.contact_time:.3g}" in str(caught.value)
+
+
 def test_energy_creation_is_a_failure_not_a_result():
     # the 1988 integrator at dt/t_c = 0.096 survives its overlaps but creates energy
     config = thesis(

@@ -129,6 +129,7 @@ def test_bad_step_settings_are_refused_with_the_reason(numerics, message):
         {"integrator": "verlet", "contact_law": "walton_braun"},
         {"integrator": "snoflo1988", "contact_law": "snoflo1988"},
         {"integrator": "snoflo1988", "contact_law": "walton_braun"},
+        {"integrator": "verlet", "contact_law": "linear_dashpot"},
     ],
 )
 def test_the_estimate_is_the_step_or_one_grid_step_finer(tolerance, restitution, numerics):
