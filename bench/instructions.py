@@ -1,6 +1,6 @@
 """Instructions per step of this checkout against another one, counted by valgrind.
 
-    python -m bench.instructions --base DIR [--out bench/results]
+    python -m bench.instructions --base DIR [--out bench/results] [--scenes NAME ...]
 
 Wall time on a shared machine drifts by tens of per cent between consecutive runs; the
 number of instructions a step executes does not. Each scene runs its first WARM steps, then
@@ -21,22 +21,28 @@ import re
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from bench.interleaved import HERE, _import_path
 
 WARM = 200
-#: name: (scene section, steps counted); cells of bench.scaling at 15 kPa
+NINE = {"width": 4, "rows": 3, "cols": 3, "jitter": 0.02}
+#: name: (config sections, steps counted); cells of bench.scaling at 15 kPa, and the thesis
+#: scene in the 1988 program's law and integrator
 SCENES = {
-    "9 disks": ({"width": 4, "rows": 3, "cols": 3, "jitter": 0.02}, 2_000_000),
-    "1000 disks": ({"width": 100, "rows": 10, "cols": 100, "jitter": 0.02}, 20_000),
-}
+    "9 disks": ({"scene": NINE}, 2_000_000),
+    "9 disks, faithful": ({"scene": NINE, "particles": {"k_unload": 100000.0},
+                           "numerics": {"integrator": "snoflo1988",
+                                        "contact_law": "snoflo1988"}}, 2_000_000),
+    "1000 disks": ({"scene": {"width": 100, "rows": 10, "cols": 100, "jitter": 0.02}}, 20_000),
+}  # fmt: skip
 
 CHILD = """
 import json, sys
 from snoflo.solver import RunConfig, Simulation
-scene, steps = json.loads(sys.argv[1]), int(sys.argv[2])
-config = RunConfig.model_validate({"scene": scene, "drive": {"overburden": 15000},
+data, steps = json.loads(sys.argv[1]), int(sys.argv[2])
+config = RunConfig.model_validate({**data, "drive": {"overburden": 15000},
                                    "run": {"duration": 1.0, "interval": 1.0}})
 sim = Simulation(config)
 sim.advance_to({warm} * config.step)
@@ -45,11 +51,11 @@ assert int(sim.state.counters[0]["steps"]) + int(sim.state.counters[0]["jumps"])
 """.replace("{warm}", str(WARM))
 
 
-def _count(env: dict, scene: dict, steps: int) -> int:
+def _count(env: dict, data: dict, steps: int) -> int:
     """Instructions of one run of `steps` counted steps (valgrind's I refs)."""
     out = subprocess.run(
         ["valgrind", "--tool=cachegrind", "--cache-sim=no", "--cachegrind-out-file=/dev/null",
-         sys.executable, "-c", CHILD, json.dumps(scene), str(steps)],
+         sys.executable, "-c", CHILD, json.dumps(data), str(steps)],
         env=env, capture_output=True, text=True, check=True, cwd="/tmp",
     )  # fmt: skip
     match = re.search(r"I\s+refs:\s+([\d,]+)", out.stderr)
@@ -58,15 +64,16 @@ def _count(env: dict, scene: dict, steps: int) -> int:
     return int(match.group(1).replace(",", ""))
 
 
-def per_step(checkout: Path) -> dict[str, float]:
-    """Instructions per step of each scene for `checkout`."""
+def per_step(checkout: Path, names: list[str]) -> dict[str, float]:
+    """Instructions per step of the scenes `names` for `checkout`."""
     env = {**os.environ, "PYTHONHASHSEED": "0", "NUMBA_NUM_THREADS": "1"}
     if checkout != HERE:
         env["PYTHONPATH"] = _import_path(checkout)
     out = {}
-    for name, (scene, steps) in SCENES.items():
-        _count(env, scene, 10)  # compiles for valgrind's CPU
-        once, twice = _count(env, scene, steps), _count(env, scene, 2 * steps)
+    for name in names:
+        data, steps = SCENES[name]
+        _count(env, data, 10)  # compiles for valgrind's CPU
+        once, twice = _count(env, data, steps), _count(env, data, 2 * steps)
         out[name] = (twice - once) / steps
     return out
 
@@ -75,11 +82,16 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--base", required=True, help="checkout of the revision to compare with")
     parser.add_argument("--out", default="bench/results")
+    parser.add_argument("--scenes", nargs="+", choices=list(SCENES), default=list(SCENES))
     args = parser.parse_args(argv)
     if shutil.which("valgrind") is None:
         raise SystemExit("bench.instructions needs valgrind (apt install valgrind)")
     base = Path(args.base).resolve()
-    counts = {"base": per_step(base), "this": per_step(HERE)}
+    # the counts do not depend on the machine's load: both checkouts at once, one core each
+    with ThreadPoolExecutor(2) as pool:
+        sides = {side: pool.submit(per_step, path, args.scenes)
+                 for side, path in (("base", base), ("this", HERE))}  # fmt: skip
+        counts = {side: job.result() for side, job in sides.items()}
     doc = {
         "benchmark": "instructions",
         "base": str(base),
@@ -89,7 +101,7 @@ def main(argv=None) -> None:
                 "this": counts["this"][name],
                 "this_more_percent": 100 * (counts["this"][name] / counts["base"][name] - 1),
             }
-            for name in SCENES
+            for name in args.scenes
         },
     }
     out = Path(args.out)

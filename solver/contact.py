@@ -26,7 +26,7 @@ return its next value, so the per-pair loop passes no arrays (see jit.py).
 
 import math
 
-from .codes import LAW_LINEAR_DASHPOT, LAW_SNOFLO1988, LAW_WALTON_BRAUN
+from .codes import LAW_LINEAR_DASHPOT, LAW_WALTON_BRAUN
 from .jit import inlined
 
 
@@ -88,25 +88,25 @@ def snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2, plastic):
 
 @inlined
 def linear_dashpot(s, s1, f_prev, d, k1, v_n, eta, h):
-    """Linear spring-dashpot force at separation s < d [m], approach speed v_n [m/s] and
-    damping coefficient eta [kg/s], given the previous separation s1 and force f_prev, after a
-    move of h [s].
+    """Linear spring-dashpot at separation s [m], approach speed v_n [m/s] and damping
+    coefficient eta [kg/s], given the previous separation s1 and force f_prev, after a move of
+    h [s]; pair_force's returns.
 
-    Returns (force [N], may be negative; energy dissipated [J]): the pair work, trapezoidal in
-    the forces applied over the move (as the integrators apply them), less the change of the
-    stored energy K1 delta^2 / 2. On first touch the force jumps from zero and the move is
-    v_n h (s1 is the separation of an older evaluation then).
+    The energy dissipated is the pair work, trapezoidal in the forces applied over the move
+    (as the integrators apply them), less the change of the stored energy K1 delta^2 / 2. On
+    first touch the force jumps from zero and the move is v_n h (s1 is the separation of an
+    older evaluation then); on release within the move the force falls to zero.
     """
+    delta_prev = d - s1 if s1 < d else 0.0
+    stored_prev = 0.5 * k1 * delta_prev * delta_prev
+    if s >= d:
+        lost = stored_prev - 0.5 * f_prev * (s - s1) if s1 < d else 0.0
+        return 0.0, False, lost, 0.0, 0.0, s, s1, 0.0
     delta = d - s
     force = k1 * delta + eta * v_n
-    if s1 < d:
-        moved = s1 - s
-        delta_prev = d - s1
-    else:
-        moved = v_n * h
-        delta_prev = 0.0
-    lost = 0.5 * (f_prev + force) * moved - 0.5 * k1 * (delta * delta - delta_prev * delta_prev)
-    return force, lost
+    moved = s1 - s if s1 < d else v_n * h
+    lost = 0.5 * (f_prev + force) * moved - (0.5 * k1 * delta * delta - stored_prev)
+    return force, True, lost, 0.0, 0.0, s, s1, force
 
 
 @inlined
@@ -121,31 +121,24 @@ def pair_force(s, dmax, d0, s1, s2, f_prev, law, d, k1, k2, plastic, v_n, eta, h
 
     `plastic` = 1 - K1/K2; v_n [m/s], eta [kg/s] and h [s] are the linear dashpot's approach
     speed, damping coefficient and the move since the last evaluation (unused by the other
-    laws). Returns (force [N], >= 0 but for the
-    dashpot's; counted as an active contact; dissipated [J]; new dmax, d0, s1, s2, f). Called
-    once per force evaluation for every pair within d or within d at the previous
-    evaluation, and only then.
+    laws). Returns (force [N], >= 0 but for the dashpot's; counted as an active contact;
+    dissipated [J]; new dmax, d0, s1, s2, f). Called once per force evaluation for every pair
+    within d or within d at the previous evaluation, and only then.
     """
+    if law == LAW_LINEAR_DASHPOT:
+        return linear_dashpot(s, s1, f_prev, d, k1, v_n, eta, h)
     if s >= d:
         lost = 0.0
-        if law == LAW_SNOFLO1988:
-            if f_prev > 0.0:  # the 1988 bookkeeping closes the contact: work down to delta = 0
-                lost = stored_energy(f_prev, s1, law, d, k1, k2) - 0.5 * f_prev * (d - s1)
-        elif law == LAW_LINEAR_DASHPOT and s1 < d:
-            # released within the move: its work, trapezoidal in the forces applied, less
-            # the energy its spring held
-            delta_prev = d - s1
-            lost = 0.5 * k1 * delta_prev * delta_prev - 0.5 * f_prev * (s - s1)
+        if law != LAW_WALTON_BRAUN and f_prev > 0.0:
+            # the 1988 bookkeeping closes the contact: work down to delta = 0
+            lost = stored_energy(f_prev, s1, law, d, k1, k2) - 0.5 * f_prev * (d - s1)
         return 0.0, False, lost, 0.0, 0.0, s, s1, 0.0
     if law == LAW_WALTON_BRAUN:
         raw, dmax, d0, lost = walton_braun(s, dmax, d0, d, k1, k2, plastic)
         active = raw > 0.0
-    elif law == LAW_SNOFLO1988:
+    else:
         raw, dmax, d0, lost = snoflo1988(s, dmax, d0, s1, s2, f_prev, d, k1, k2, plastic)
         active = raw >= 0.0
-    else:
-        force, lost = linear_dashpot(s, s1, f_prev, d, k1, v_n, eta, h)
-        return force, True, lost, 0.0, 0.0, s, s1, force
     force = raw if raw > 0.0 else 0.0
     return force, active, lost, dmax, d0, s, s1, force
 
