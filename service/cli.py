@@ -82,8 +82,8 @@ def _cmd_summary(args) -> int:
 def _k_unload(k_load: float, restitution: float | None, k_unload: float | None,
               law: str) -> float:  # fmt: skip
     if k_unload is not None:
-        if law == "linear_dashpot":
-            raise ValueError("the linear dashpot has no unloading stiffness: give --restitution")
+        if not CONTACT_LAWS[law].forms.unloading_spring:
+            raise ValueError(f"the {law} law has no unloading stiffness: give --restitution")
         return k_unload
     if restitution is None:
         raise ValueError("give --restitution or --k-unload")

@@ -1,9 +1,12 @@
-"""Integer codes the kernels branch on, each with its one map from the config's names.
+"""Integer codes the kernels branch on, each with its one map from the config's names, and
+each contact law's closed forms.
 
 Plain Python (no Numba): the config, the failure messages and the kernels share these.
 """
 
 from typing import NamedTuple
+
+from .closed_forms import HYSTERETIC, SPRING_DASHPOT, Hysteretic
 
 
 class Choice(NamedTuple):
@@ -13,15 +16,24 @@ class Choice(NamedTuple):
     description: str
 
 
-#: contact laws (numerics.contact_law), each one entry; its force, stored energy and
-#: unloading line are solver.contact's
+class Law(NamedTuple):
+    """A contact law: its code, what it is, and its closed forms (solver.closed_forms)."""
+
+    code: int
+    description: str
+    forms: Hysteretic
+
+
+#: contact laws (numerics.contact_law), each one entry; its force, stored energy and end of
+#: contact are solver.contact's
 CONTACT_LAWS = {
-    "walton_braun": Choice(0, "the documented Walton-Braun hysteretic spring"),
-    "snoflo1988": Choice(1, "the rule the thesis's program ran"),
-    "linear_dashpot": Choice(
+    "walton_braun": Law(0, "the documented Walton-Braun hysteretic spring", HYSTERETIC),
+    "snoflo1988": Law(1, "the rule the thesis's program ran", HYSTERETIC),
+    "linear_dashpot": Law(
         2,
         "a linear spring K1 with viscous normal damping set from the restitution, as in "
         "da Cruz et al. 2005 and LAMMPS's gran/hooke",
+        SPRING_DASHPOT,
     ),
 }
 LAW_WALTON_BRAUN = CONTACT_LAWS["walton_braun"].code

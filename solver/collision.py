@@ -15,7 +15,7 @@ import numpy as np
 
 from . import kinds
 from . import records as rec
-from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, LAW_LINEAR_DASHPOT, OK
+from .codes import CONTACT_LAWS, INT_VERLET, INTEGRATORS, OK
 from .contact import contact_margin
 from .geometry import min_image
 from .jit import kernel
@@ -23,15 +23,10 @@ from .kernel import snoflo1988_step, verlet_step
 from .params import Params, make_workspace
 from .sections import TANGENTIAL_RATIO
 from .state import all_pairs, new_state
-from .timestep import contact_time, damping_ratio
 
 _MAX_STEPS = 10_000_000
 #: wall disks per row of the cell the collision runs in (the walls stay out of reach)
 _CELL_WIDTH = 4
-
-
-def _dashpot(law: str) -> bool:
-    return CONTACT_LAWS[law].code == LAW_LINEAR_DASHPOT
 
 
 def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t=0.0, gap=0.0):
@@ -44,7 +39,7 @@ def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t
         k1=k1,
         k2=k2,
         plastic=1.0 - k1 / k2,
-        zeta=damping_ratio(math.sqrt(k1 / k2)) if _dashpot(law) else 0.0,
+        zeta=CONTACT_LAWS[law].forms.damping(k1, k2),
         period=_CELL_WIDTH * d,
         n_wall=_CELL_WIDTH,
         u=0.0,
@@ -153,28 +148,16 @@ def collide(
     e, t_c, overlap, steps = _collide(state, prm, ws, rec.record(rec.INFO), speed, wall)
     kinds.mark_compiled(kinds.COLLISION)
     mu = mass if wall else 0.5 * mass
+    forms = CONTACT_LAWS[contact_law].forms
     return {
         "restitution": float(e),
         "contact_time": float(t_c - phase * dt),
         "max_overlap": float(overlap),
         "steps": int(steps),
         "analytic_restitution": math.sqrt(k_load / k_unload),
-        "analytic_contact_time": contact_time(mu, k_load, k_unload, contact_law),
-        "analytic_max_overlap": max_overlap(speed, mu, k_load, k_unload, contact_law),
+        "analytic_contact_time": forms.contact_time(mu, k_load, k_unload),
+        "analytic_max_overlap": forms.max_overlap(speed, mu, k_load, k_unload),
     }
-
-
-def max_overlap(speed: float, mu: float, k_load: float, k_unload: float, law: str) -> float:
-    """Deepest overlap of a head-on collision at speed V [m/s], reduced mass mu [kg] [m]:
-    V sqrt(mu / K1) on the loading spring; with the dashpot's damping ratio zeta, that times
-    exp(-zeta atan(sqrt(1 - zeta^2) / zeta) / sqrt(1 - zeta^2)), the damped oscillation's
-    first turn."""
-    undamped = speed * math.sqrt(mu / k_load)
-    if not _dashpot(law) or k_unload == k_load:
-        return undamped
-    zeta = damping_ratio(math.sqrt(k_load / k_unload))
-    root = math.sqrt(1.0 - zeta * zeta)
-    return undamped * math.exp(-zeta * math.atan(root / zeta) / root)
 
 
 def calibrate(
@@ -211,7 +194,7 @@ def calibrate(
         else:
             hi = mid
     ratio = 0.5 * (lo + hi)
-    if _dashpot(contact_law):
+    if not CONTACT_LAWS[contact_law].forms.unloading_spring:
         return {"restitution_setting": math.sqrt(ratio), "restitution": measured(ratio)}
     return {
         "k_unload": k_load / ratio,

@@ -18,6 +18,8 @@ from typing import Any
 from pydantic import BaseModel, model_validator
 
 from . import limits, method_choice
+from .closed_forms import Hysteretic, spring_stable_step
+from .codes import CONTACT_LAWS
 from .sections import (
     DEFAULT_TOLERANCE,
     PARTITION_FROM,
@@ -28,15 +30,7 @@ from .sections import (
     SceneConfig,
     Section,
 )
-from .timestep import (
-    STABILITY_MARGIN,
-    AutoStep,
-    auto_ratio,
-    contact_time,
-    damping_ratio,
-    estimated_ratio,
-    stable_step,
-)
+from .timestep import STABILITY_MARGIN, AutoStep, auto_ratio, estimated_ratio
 
 
 class RunConfig(Section):
@@ -128,20 +122,18 @@ class RunConfig(Section):
         return self.drive.overburden * self.scene.width * d * d / self.drive.gravity
 
     @property
-    def dashpot(self) -> bool:
-        """Whether the contact law is the linear spring-dashpot."""
-        return self.numerics.contact_law == "linear_dashpot"
+    def law(self) -> Hysteretic:
+        """The closed forms of the contact law (solver.closed_forms)."""
+        return CONTACT_LAWS[self.numerics.contact_law].forms
 
     @property
     def damping_ratio(self) -> float:
-        """Normal damping ratio zeta of the linear dashpot, from the restitution; 0 for the
-        hysteretic laws [-]."""
-        return damping_ratio(self.restitution) if self.dashpot else 0.0
+        """Normal damping ratio zeta of the contact law (0 but for the dashpot) [-]."""
+        return self.law.damping(self.particles.k_load, self.particles.k2)
 
     def contact_time_for(self, reduced_mass: float) -> float:
         """Contact time of reduced mass mu [kg] on this config's contact law [s]."""
-        return contact_time(reduced_mass, self.particles.k_load, self.particles.k2,
-                            self.numerics.contact_law)  # fmt: skip
+        return self.law.contact_time(reduced_mass, self.particles.k_load, self.particles.k2)
 
     @property
     def contact_time(self) -> float:
@@ -215,33 +207,32 @@ class RunConfig(Section):
 
     @property
     def stability_limit(self) -> float:
-        """Largest dt/t_c: Verlet's linear limit (solver.timestep.stable_step) for the stiffest
-        normal spring (K2, or K1 of the dashpot with its damping) and the lightest contact's
-        reduced mass, mu = m/2 between free disks unless the top block is lighter [-].
+        """Largest dt/t_c: Verlet's linear limit for the law's stiffest normal spring
+        (solver.closed_forms) and the lightest contact's reduced mass, mu = m/2 between free
+        disks unless the top block is lighter [-].
 
         With dispersity the lightest pair is two of the smallest disks, (1 - w) d across, whose
-        stiffness scales with their reduced radius; with friction the tangential spring with
-        both disks' rotation may be stiffer still."""
-        k = self.particles.k_load if self.dashpot else self.particles.k2
-        mu = min(0.5 * self.particles.mass, self.block_reduced_mass)
-        omega = math.sqrt(k / mu)
+        stiffness scales with their reduced radius (so k/mu as for mu = (1 - w) m / 2); with
+        friction the tangential spring with both disks' rotation may be stiffer still."""
+        k1, k2, m = self.particles.k_load, self.particles.k2, self.particles.mass
+        dt = self.law.stable_step(min(0.5 * m, self.block_reduced_mass), k1, k2)
         w = self.scene.polydispersity
         if w > 0.0:
-            omega = max(omega, math.sqrt(k / (0.5 * self.particles.mass * (1 - w))))
-        dt = stable_step(omega, self.damping_ratio)
+            dt = min(dt, self.law.stable_step(0.5 * m * (1 - w), k1, k2))
         if self.particles.friction > 0.0:
             # 1/m_t = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j = 6/m for two equal uniform disks
-            small = (1 - w) ** 2 * self.particles.mass
-            dt = min(dt, stable_step(math.sqrt(self.particles.kt * (1 - w) * 6.0 / small), 0.0))
+            small = (1 - w) ** 2 * m
+            omega_t = math.sqrt(self.particles.kt * (1 - w) * 6.0 / small)
+            dt = min(dt, spring_stable_step(omega_t, 0.0))
         return dt / self.contact_time
 
     @property
     def _stiffest_spring(self) -> str:
-        if self.dashpot:
-            return (f"omega_max dt < {stable_step(1.0, self.damping_ratio):.3g} for "
-                    f"K1 = {self.particles.k_load:.4g} N/m and damping ratio "
-                    f"{self.damping_ratio:.3g}")  # fmt: skip
-        return f"omega_max dt < 2 for K2 = {self.particles.k2:.4g} N/m"
+        law, zeta = self.law, self.damping_ratio
+        k = law.stiffness(self.particles.k_load, self.particles.k2)
+        damped = f" and damping ratio {zeta:.3g}" if zeta > 0.0 else ""
+        return (f"omega_max dt < {spring_stable_step(1.0, zeta):.3g} for {law.stiffest} = "
+                f"{k:.4g} N/m{damped}")  # fmt: skip
 
     @property
     def _lightest_contact(self) -> str:
@@ -347,9 +338,9 @@ class RunConfig(Section):
             "shear_speed": self.shear_speed,
             "shear_speed_d_per_s": self.shear_speed / self.particles.diameter,
             **(
-                {"damping_ratio": self.damping_ratio}
-                if self.dashpot
-                else {"k_unload": self.particles.k2}
+                {"k_unload": self.particles.k2}
+                if self.law.unloading_spring
+                else {"damping_ratio": self.damping_ratio}
             ),
             "top_mass": self.top_mass,
             "contact_time": self.contact_time,

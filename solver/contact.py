@@ -3,8 +3,8 @@
 A law is its code and description in solver.codes (CONTACT_LAWS, from which the config's
 choices are derived) and three functions here, side by side: its force on a pair's history
 (`pair_force`), the energy its contacts store (`stored_energy`) and the measure whose zero
-crossing ends a contact (`contact_margin`). Each dispatches on the law's code. Its contact
-time and stable step are solver.timestep's (plain Python, for the config).
+crossing ends a contact (`contact_margin`). Each dispatches on the law's code. Its closed
+forms (contact time, deepest overlap, stable step) are solver.closed_forms's, for the config.
 
 Walton, O. R. & Braun, R. L. (1986), "Viscosity, granular-temperature, and stress calculations
 for shearing assemblies of inelastic, frictionless disks", J. Rheol. 30, 949: a hysteretic
@@ -17,7 +17,7 @@ pair approaches, and re-loading below the old maximum follows K2 * delta.
 `linear_dashpot` is the linear spring-dashpot of da Cruz et al. (2005), Phys. Rev. E 72,
 021309, and of LAMMPS's gran/hooke: F = K1 delta + eta d(delta)/dt while delta > 0, with
 eta = 2 zeta sqrt(mu K1) for the pair's reduced mass mu and the damping ratio zeta of the
-wanted restitution (solver.timestep.damping_ratio). The force is not clipped: near the end of
+wanted restitution (solver.closed_forms.damping_ratio). The force is not clipped: near the end of
 a contact it pulls, as LAMMPS's does, and the contact ends at delta = 0.
 
 The laws are scalar functions of one pair's history (dmax, d0, s1, s2, f): they take it and

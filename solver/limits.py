@@ -28,11 +28,13 @@ BYTES_PER_BIN, BYTES_PER_BIN_INTERVAL = 40, 32
 
 
 def check_contact_law(config: RunConfig) -> None:
-    """The linear dashpot has no unloading stiffness: its damping is set by the restitution."""
-    if config.dashpot and config.particles.k_unload is not None:
+    """A law without an unloading spring (the dashpot) takes no `particles.k_unload`: its
+    damping is set by the restitution."""
+    if not config.law.unloading_spring and config.particles.k_unload is not None:
         raise ValueError(
-            "numerics.contact_law = 'linear_dashpot' has no unloading stiffness: give "
-            "particles.restitution (its damping follows from it), not particles.k_unload"
+            f"numerics.contact_law = {config.numerics.contact_law!r} has no unloading "
+            "stiffness: give particles.restitution (its damping follows from it), not "
+            "particles.k_unload"
         )
 
 

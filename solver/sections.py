@@ -5,6 +5,7 @@ checks what concerns more than one section.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -18,7 +19,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from .codes import CONTACT_LAWS, INTEGRATORS, Choice
+from .codes import CONTACT_LAWS, INTEGRATORS, Choice, Law
 
 MAX_PARTITIONS = 64
 #: default k_t / K1: 2/7, the ratio Silbert et al., Phys. Rev. E 64, 051302 (2001) use with
@@ -35,7 +36,7 @@ DEFAULT_MAX_ELASTIC_FRACTION = 0.35
 DEFAULT_MAX_COLLISION_RATE = 0.5
 
 
-def _choices(choices: dict[str, Choice]) -> str:
+def _choices(choices: Mapping[str, Choice | Law]) -> str:
     """A field's description listing its choices: "'a': what a is; 'b': ..."."""
     return "; ".join(f"{name!r}: {c.description}" for name, c in choices.items())
 

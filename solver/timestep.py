@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .codes import CONTACT_LAWS, LAW_LINEAR_DASHPOT
+from .codes import CONTACT_LAWS
 
 #: touch phases at which each step is tried: the first touch k/PHASES of a step in
 PHASES = 8
@@ -59,38 +59,13 @@ class AutoStep:
     limit_reached: bool  #: True when the scan stopped at the stability margin, not the error
 
 
-def damping_ratio(restitution: float) -> float:
-    """Damping ratio zeta of the linear spring-dashpot whose head-on collision has restitution
-    e: -ln e / sqrt(pi^2 + ln^2 e), from e = exp(-pi zeta / sqrt(1 - zeta^2)) [-]."""
-    log_e = math.log(restitution)
-    return -log_e / math.sqrt(math.pi * math.pi + log_e * log_e)
-
-
-def contact_time(reduced_mass: float, k1: float, k2: float, law: str = "walton_braun") -> float:
-    """Duration of a binary contact of reduced mass mu [kg] [s]. The hysteretic laws (loading
-    K1, unloading K2 [N/m]) spend half a period on each spring, (pi/2)(sqrt(mu/K1) +
-    sqrt(mu/K2)); the linear dashpot (K1, restitution sqrt(K1/K2)) half a damped period,
-    pi sqrt(mu/K1) / sqrt(1 - zeta^2)."""
-    if CONTACT_LAWS[law].code == LAW_LINEAR_DASHPOT:
-        zeta = damping_ratio(math.sqrt(k1 / k2))
-        return math.pi * math.sqrt(reduced_mass / k1) / math.sqrt(1.0 - zeta * zeta)
-    return 0.5 * math.pi * (math.sqrt(reduced_mass / k1) + math.sqrt(reduced_mass / k2))
-
-
-def stable_step(omega: float, zeta: float) -> float:
-    """Largest step of a spring of angular frequency omega [rad/s] and damping ratio zeta [-]
-    under Verlet with the damping on the mean velocity of the move [s]: omega dt =
-    2 (sqrt(1 + zeta^2) - zeta), the central-difference limit (2 for an undamped spring)."""
-    return 2.0 * (math.sqrt(1.0 + zeta * zeta) - zeta) / omega
-
-
 def phase_errors(k1, k2, ratio, integrator, law="walton_braun") -> list[float]:
     """|e - sqrt(K1/K2)| of the head-on collision of two free disks at each of the PHASES
     touch phases k / PHASES, at dt = ratio t_c (inf where the collision never ends) [-]."""
     from .collision import collide
 
     mass, d = 1e-6, 1e-3
-    t_c = contact_time(0.5 * mass, k1, k2, law)
+    t_c = CONTACT_LAWS[law].forms.contact_time(0.5 * mass, k1, k2)
     out = []
     for k in range(PHASES):
         r = collide(k1, k2, mass, ratio * t_c, 1.0, integrator, law, diameter=d, phase=k / PHASES)
