@@ -33,6 +33,9 @@ class Hysteretic:
     unloading_spring = True
     #: the normal spring that sets the stable step, as messages name it
     stiffest = "K2"
+    #: whether the force jumps at touch and release (a first-order restitution error that
+    #: depends on where in a step they fall)
+    force_jumps = False
 
     def damping(self, k1: float, k2: float) -> float:
         """The normal damping ratio [-]: none."""
@@ -61,6 +64,7 @@ class SpringDashpot(Hysteretic):
 
     unloading_spring = False
     stiffest = "K1"
+    force_jumps = True
 
     def damping(self, k1: float, k2: float) -> float:
         """The damping ratio of e = sqrt(K1/K2) (solver.closed_forms.damping_ratio) [-]."""

@@ -44,6 +44,14 @@ STABILITY_MARGIN = 0.9
 #: to, between which the error falls as a power of dt (its logarithm is interpolated)
 TABLE = Path(__file__).resolve().parent / "data" / "auto_step_errors.npz"
 TABLE_STEPS = np.array([0, GRID_PER_DECADE, *range(2 * GRID_PER_DECADE, 5 * GRID_PER_DECADE + 1)])
+#: of a law whose force jumps at touch and release, every step from 1e-4 too: its error is
+#: set by where in a step those fall, no power of dt between decades
+DENSE_TABLE_STEPS = np.array([0, *range(GRID_PER_DECADE, 5 * GRID_PER_DECADE + 1)])
+
+
+def table_steps(law: str) -> np.ndarray:
+    """The grid steps tabulated for contact law `law`."""
+    return DENSE_TABLE_STEPS if CONTACT_LAWS[law].forms.force_jumps else TABLE_STEPS
 TABLE_RESTITUTIONS = np.round(np.arange(0.02, 1.0 + 1e-9, 0.01), 2)
 #: the collision the table simulates: K1 [N/m] (the errors depend only on K1/K2)
 TABLE_K1 = 45000.0
@@ -97,14 +105,15 @@ def estimated_ratio(k1: float, k2: float, integrator: str, law: str, tolerance: 
                     top: float) -> AutoStep:  # fmt: skip
     """What `auto_ratio` would choose, from the table (no compiled code): at each grid step
     the larger error of the tabulated restitutions next to sqrt(K1/K2)."""
-    errors = _table()[f"{integrator}/{law}"]  # (restitutions, TABLE_STEPS)
+    errors = _table()[f"{integrator}/{law}"]  # (restitutions, table_steps(law))
+    steps = table_steps(law)
     e = math.sqrt(k1 / k2)
     hi = int(np.clip(np.searchsorted(TABLE_RESTITUTIONS, e), 0, len(TABLE_RESTITUTIONS) - 1))
     lo = max(hi - 1, 0) if TABLE_RESTITUTIONS[hi] != e else hi
     tabulated = np.maximum(errors[lo], errors[hi])
     logs = np.log10(np.maximum(tabulated, 1e-300))  # an exact collision errs by 0
-    bound = 10.0 ** np.interp(np.arange(TABLE_STEPS[-1] + 1), TABLE_STEPS, logs)
-    bound[TABLE_STEPS] = tabulated  # exact where tabulated (inf stays inf)
+    bound = 10.0 ** np.interp(np.arange(steps[-1] + 1), steps, logs)
+    bound[steps] = tabulated  # exact where tabulated (inf stays inf)
     return _climb(lambda k: float(bound[k]), integrator, tolerance, min(top, 1.0))
 
 
@@ -137,7 +146,7 @@ def table_errors(pair: str) -> np.ndarray:
     grid step, (restitutions, steps), simulated (inf where the collision never ends)."""
     integrator, law = pair.split("/")
     return np.array([[max(phase_errors(TABLE_K1, TABLE_K1 / (e * e), _grid(k), integrator, law))
-                      for k in TABLE_STEPS] for e in TABLE_RESTITUTIONS])  # fmt: skip
+                      for k in table_steps(law)] for e in TABLE_RESTITUTIONS])  # fmt: skip
 
 
 def write_table(path: Path = TABLE) -> None:

@@ -137,7 +137,10 @@ def test_the_estimate_is_the_step_or_one_grid_step_finer(tolerance, restitution,
     the config's) against the step the run takes (the collision simulated)."""
     config = auto(tolerance, particles={"restitution": restitution}, numerics=numerics)
     estimated, exact = config.estimated_step, config.step
-    assert exact / NEXT * (1 - 1e-9) <= estimated <= exact * (1 + 1e-9)
+    # a force that jumps at touch and release errs by where in a step those fall, so the two
+    # restitutions about the config's differ more: the worse of them may be a few steps finer
+    finer = 4 if config.law.force_jumps else 1
+    assert exact / NEXT**finer * (1 - 1e-9) <= estimated <= exact * (1 + 1e-9)
 
 
 @pytest.mark.slow
