@@ -48,13 +48,14 @@ TABLE_STEPS = np.array([0, GRID_PER_DECADE, *range(2 * GRID_PER_DECADE, 5 * GRID
 #: set by where in a step those fall, no power of dt between decades
 DENSE_TABLE_STEPS = np.array([0, *range(GRID_PER_DECADE, 5 * GRID_PER_DECADE + 1)])
 
+TABLE_RESTITUTIONS = np.round(np.arange(0.02, 1.0 + 1e-9, 0.01), 2)
+#: the collision the table simulates: K1 [N/m] (the errors depend only on K1/K2)
+TABLE_K1 = 45000.0
+
 
 def table_steps(law: str) -> np.ndarray:
     """The grid steps tabulated for contact law `law`."""
     return DENSE_TABLE_STEPS if CONTACT_LAWS[law].forms.force_jumps else TABLE_STEPS
-TABLE_RESTITUTIONS = np.round(np.arange(0.02, 1.0 + 1e-9, 0.01), 2)
-#: the collision the table simulates: K1 [N/m] (the errors depend only on K1/K2)
-TABLE_K1 = 45000.0
 
 
 @dataclass(frozen=True)
