@@ -208,9 +208,9 @@ def timed_steps(n_free: int) -> int:
 def measure(rows: int, cols: int, width: int, friction: float, dispersity: float = 0.0,
             pair: str = "gran/hooke/history", skin_d: float = 0.3, repeats: int = 3,
             span_steps: int | None = None, overburden: float = 15000.0,
-            jitter: float = 0.02) -> dict:  # fmt: skip
+            jitter: float = 0.02, start_steps: int = WARM_STEPS) -> dict:  # fmt: skip
     """Best of `repeats` timed runs of a cell (by default the scaling cell: 15 kPa,
-    5000 d/s) in LAMMPS."""
+    5000 d/s) in LAMMPS, from step `start_steps` on."""
     data = {"scene": {"width": width, "rows": rows, "cols": cols, "jitter": jitter,
                       "polydispersity": dispersity},
             "particles": {"friction": friction}, "drive": {"overburden": overburden},
@@ -218,7 +218,7 @@ def measure(rows: int, cols: int, width: int, friction: float, dispersity: float
     lmp, config = build(data, pair, skin_d)
     n = config.n_free
     steps = span_steps or timed_steps(n)
-    lmp.command(f"run {WARM_STEPS}")
+    lmp.command(f"run {start_steps}")
     walls = []
     for _ in range(repeats):
         started = time.perf_counter()
@@ -228,7 +228,8 @@ def measure(rows: int, cols: int, width: int, friction: float, dispersity: float
     wall = min(walls)
     return {"peer": "lammps", "pair": pair if friction else "gran/hooke", "skin_d": skin_d,
             "disks": n, "rows": rows, "width": width, "friction": friction,
-            "polydispersity": dispersity, "steps": steps, "wall_s": wall, "wall_s_all": walls,
+            "polydispersity": dispersity, "start_steps": start_steps, "steps": steps,
+            "wall_s": wall, "wall_s_all": walls,
             "particle_steps_per_s": steps * n / wall,
             "ns_per_particle_step": wall / (steps * n) * 1e9}  # fmt: skip
 

@@ -41,9 +41,10 @@ THREADS = (1, 2)
 FIGURE = "particle_steps_per_s"
 
 
-def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None = None) -> dict:
-    """Best of `repeats` timed stretches of one cell (in this process's thread count);
-    `extra` adds config sections' fields (friction, dispersity)."""
+def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None = None,
+            start_steps: int = WARM_STEPS) -> dict:  # fmt: skip
+    """Best of `repeats` timed stretches of one cell (in this process's thread count), from
+    step `start_steps` on; `extra` adds config sections' fields (friction, dispersity)."""
     import numba
 
     from snoflo.solver import RunConfig, Simulation
@@ -60,7 +61,7 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
     n = config.n_free
     # the steps LAMMPS times (bench.lammps_peer): the same stretch of the same flow
     dt = config.step
-    t = WARM_STEPS * dt
+    t = start_steps * dt
     sim.advance_to(t)
     span = timed_steps(n) * dt
     walls, steps = [], 0
@@ -87,6 +88,8 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
         "particle_steps_per_s": steps * n / wall,
         "ns_per_particle_step": wall / max(steps * n, 1) * 1e9,
         "pairs_per_disk": sim.state.n_pairs / n,
+        "overlaps_per_disk": int(sim.state.counters[0]["overlaps"]) / n,
+        "start_steps": start_steps,
         "bytes_per_disk": (state_bytes + work_bytes) / n,
     }
 
