@@ -19,11 +19,9 @@ import argparse
 import json
 from pathlib import Path
 
-from snoflo.solver import RunConfig
-
 from .lammps_peer import WARM_STEPS
 from .output import machine
-from .scaling import in_fresh_process
+from .scaling import cell, in_fresh_process
 
 ROWS = 10
 VARIANTS = {"smooth": 0.0, "friction": 0.4}
@@ -35,7 +33,7 @@ def ours(cols: int, friction: float, start_steps: int) -> dict:
     code = (
         "import json, sys\nfrom bench.scaling import measure\n"
         "extra = {'particles': {'friction': float(sys.argv[3])}}\n"
-        "print(json.dumps(measure(10, int(sys.argv[1]), int(sys.argv[1]), 3, extra, "
+        f"print(json.dumps(measure({ROWS}, int(sys.argv[1]), int(sys.argv[1]), 3, extra, "
         "int(sys.argv[2]))))"
     )
     return in_fresh_process(code, 1, str(cols), str(start_steps), str(friction))
@@ -45,7 +43,7 @@ def peer(cols: int, friction: float, pair: str, skin: float, start_steps: int) -
     code = (
         "import json, sys\nfrom bench.lammps_peer import measure\n"
         "c = int(sys.argv[1])\n"
-        "print(json.dumps(measure(10, c, c, float(sys.argv[2]), 0.0, sys.argv[3], "
+        f"print(json.dumps(measure({ROWS}, c, c, float(sys.argv[2]), 0.0, sys.argv[3], "
         "float(sys.argv[4]), 3, start_steps=int(sys.argv[5]))))"
     )
     return in_fresh_process(code, 1, str(cols), str(friction), pair, str(skin), str(start_steps))
@@ -57,7 +55,7 @@ def main(argv=None) -> None:
     parser.add_argument("--cols", type=int, default=1000)
     parser.add_argument("--late-ms", type=float, default=20.0)
     args = parser.parse_args(argv)
-    step = RunConfig.model_validate({"scene": {"width": args.cols, "cols": args.cols}}).step
+    step = cell(ROWS, args.cols, args.cols).step
     windows = {"early": WARM_STEPS, "late": round(args.late_ms * 1e-3 / step)}
     rows = []
     for variant, friction in VARIANTS.items():

@@ -25,22 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
-from snoflo.solver import RunConfig, Simulation
+from snoflo.solver import Simulation
 from snoflo.solver.state import SolverState
 
 from .lammps_peer import WARM_STEPS
 from .output import machine
+from .scaling import cell
 
 STRETCH_STEPS = 1000
-
-
-def cell(cols: int) -> RunConfig:
-    return RunConfig.model_validate({
-        "scene": {"width": cols, "rows": 10, "cols": cols, "jitter": 0.02},
-        "drive": {"overburden": 15000},
-        "numerics": {"partitions": 1},
-        "run": {"duration": 1.0, "interval": 1.0},
-    })  # fmt: skip
 
 
 def timed(sim: Simulation, repeats: int = 3) -> float:
@@ -93,7 +85,7 @@ def renumbered(st: SolverState, d: float) -> SolverState:
 
 
 def measure(cols: int, late_ms: float) -> dict:
-    config = cell(cols)
+    config = cell(10, cols, cols, {"numerics": {"partitions": 1}})
     n = config.n_free
     sim = Simulation(config)
     sim.advance_to(WARM_STEPS * config.step)

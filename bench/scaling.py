@@ -41,13 +41,10 @@ THREADS = (1, 2)
 FIGURE = "particle_steps_per_s"
 
 
-def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None = None,
-            start_steps: int = WARM_STEPS) -> dict:  # fmt: skip
-    """Best of `repeats` timed stretches of one cell (in this process's thread count), from
-    step `start_steps` on; `extra` adds config sections' fields (friction, dispersity)."""
-    import numba
-
-    from snoflo.solver import RunConfig, Simulation
+def cell(rows: int, cols: int, width: int, extra: dict | None = None):
+    """The scaling cell's RunConfig (15 kPa, 5000 d/s); `extra` adds config sections'
+    fields (friction, dispersity, partitions)."""
+    from snoflo.solver import RunConfig
 
     data: dict = {
         "scene": {"width": width, "rows": rows, "cols": cols, "jitter": 0.02},
@@ -56,7 +53,18 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
     }
     for section, fields in (extra or {}).items():
         data[section] = {**data.get(section, {}), **fields}
-    config = RunConfig.model_validate(data)
+    return RunConfig.model_validate(data)
+
+
+def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None = None,
+            start_steps: int = WARM_STEPS) -> dict:  # fmt: skip
+    """Best of `repeats` timed stretches of one cell (in this process's thread count), from
+    step `start_steps` on; `extra` adds config sections' fields (friction, dispersity)."""
+    import numba
+
+    from snoflo.solver import Simulation
+
+    config = cell(rows, cols, width, extra)
     sim = Simulation(config)
     n = config.n_free
     # the steps LAMMPS times (bench.lammps_peer): the same stretch of the same flow
