@@ -31,7 +31,7 @@ import numpy as np
 
 from snoflo.service.demo import MODES
 from snoflo.solver import RunConfig, run_config
-from snoflo.solver.summary import mean_and_error, t95
+from snoflo.solver.summary import mean_error_ci95, t95
 
 from .output import machine, save_figure
 
@@ -72,8 +72,7 @@ def one_run(job: tuple[str, int, float]) -> dict:
 
 def ci95(values: list[float]) -> float:
     """Student-t 95 % half-width of the mean of `values` (NaN for fewer than two)."""
-    _, se = mean_and_error(values)
-    return t95(len(values) - 1) * se if len(values) > 1 else math.nan
+    return mean_error_ci95(values)[2]
 
 
 def points(runs: list[dict], rate: float) -> dict:

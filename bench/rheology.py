@@ -31,7 +31,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from bench.output import save_figure
-from snoflo.solver.summary import t95
+from snoflo.solver.summary import mean_error_ci95, t95
 
 SPEEDS_D_PER_S = (300, 500, 800, 1200, 1700, 2500, 3500, 5000, 7000, 10000)
 FRICTIONS = (0.4, 0.0)
@@ -111,11 +111,8 @@ def summary(rows: list[dict], quantities) -> dict:
     and its 95 % interval (their standard error times Student's t)."""
     out = {}
     for q in quantities:
-        values = [r[q] for r in rows if math.isfinite(r[q])]
-        n = len(values)
-        mean = sum(values) / n if n else math.nan
-        sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else math.nan
-        out[q] = {"mean": mean, "ci95": t95(n - 1) * sd / math.sqrt(n) if n > 1 else math.nan}
+        mean, _, ci = mean_error_ci95([r[q] for r in rows])
+        out[q] = {"mean": mean, "ci95": ci}
     return out
 
 

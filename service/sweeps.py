@@ -12,7 +12,7 @@ import math
 from snoflo.solver.config import RunConfig
 from snoflo.solver.outputs import RHEOLOGY_MEASUREMENTS, TABLE_COLUMNS
 from snoflo.solver.sections import one_line
-from snoflo.solver.summary import mean_and_error, t95
+from snoflo.solver.summary import mean_and_error, mean_error_ci95
 from snoflo.storage.summary import load_summary
 
 
@@ -147,9 +147,7 @@ def replica_rows(rows: list[dict], varied: list[str]) -> list[dict]:
         for q in (k for k, v in first.items() if isinstance(v, dict) and "intervals" in v):
             # one per replica, in the order of `runs`: NaN until the replica has completed
             means = [r[q]["mean"] if r["status"] == "completed" else math.nan for r in members]
-            mean, err = mean_and_error(means)
-            kept = [m for m in means if math.isfinite(m)]
-            ci = t95(len(kept) - 1) * err if len(kept) > 1 else math.nan
+            mean, err, ci = mean_error_ci95(means)
             row[q] = {"mean": mean, "uncertainty": err, "ci95": ci, "replicas": means}
         out.append(row)
     return out

@@ -40,6 +40,14 @@ def mean_and_error(values: list[float]) -> tuple[float, float]:
     return mean, math.sqrt(var / len(xs))
 
 
+def mean_error_ci95(values: list[float]) -> tuple[float, float, float]:
+    """Mean, standard error and its Student-t 95 % half-width of the finite values (NaN
+    where undefined)."""
+    mean, err = mean_and_error(values)
+    n = sum(1 for v in values if v is not None and math.isfinite(v))
+    return mean, err, t95(n - 1) * err if n > 1 else math.nan
+
+
 def summarize(
     config: dict, intervals: list[dict], warmup: int = 0, status: str = "completed"
 ) -> dict:
