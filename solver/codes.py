@@ -78,3 +78,5 @@ CAUSES = {
 }
 #: the failures of the event-driven method's collapse guard: the scene needs soft disks
 COLLAPSE = (FAIL_COLLISION_RATE, FAIL_FORCED_ELASTIC)
+#: the failures whose records.INFO index is a disk's slot (-1: the top block)
+DISK_FAILURES = (FAIL_NONFINITE, FAIL_LEFT_CELL)

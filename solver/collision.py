@@ -60,6 +60,7 @@ def _pair_scene(k1, k2, mass, dt, law, integrator, wall, d, speed, mu_p=0.0, k_t
         reach=d,
         mu_p=mu_p,
         k_t=k_t,
+        sort_every=0,
     )
     if wall:
         pos = np.array([[0.5 * d, d + gap]])

@@ -333,6 +333,16 @@ class RunConfig(Section):
         return count
 
     @property
+    def sorts_in_space(self) -> bool:
+        """Whether the soft method renumbers this scene's disks in space (solver.ordering):
+        a cell-built list in several parts (by default from PARTITION_FROM free disks)."""
+        return (
+            self.numerics.method != "event_driven"
+            and self.search == "cell_list"
+            and self.partitions > 1
+        )
+
+    @property
     def partitions(self) -> int:
         """Disk index ranges of the force evaluation (see solver.forces) [-]."""
         if self.numerics.partitions is not None:
@@ -360,6 +370,7 @@ class RunConfig(Section):
             "intervals": self.n_intervals,
             "search": self.search,
             "partitions": self.partitions,
+            "sorts_in_space": self.sorts_in_space,
             "method": "event_driven" if self.starts_event_driven else "soft",
             "load_number": self.load_number,
         }

@@ -21,6 +21,7 @@ from .grains import has, radius_of
 from .integrate import fly
 from .jit import inlined, internal, kernel, unit
 from .neighbours import rebuild_list
+from .ordering import sort_if_due
 from .rheology import sample_rheology
 
 
@@ -146,7 +147,9 @@ def finish_event(st, prm, ws, info, t, h, t_end):
 
 @unit
 def rebuild_or_fail(st, prm, ws, info, t):
-    """Rebuild the Verlet list; OK, or the overflow failure (the run then grows the list)."""
+    """Rebuild the Verlet list (renumbering the disks first when due, solver.ordering); OK,
+    or the overflow failure (the run then grows the list)."""
+    sort_if_due(st, prm, ws)
     if rebuild_list(st, prm, ws) < 0:
         return fail(info, FAIL_LIST_OVERFLOW, st.pair_i.shape[0], -1, t)
     ws.loop[0].stale = False

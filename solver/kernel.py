@@ -17,6 +17,7 @@ from .forces import evaluate_forces
 from .integrate import accelerate_disks, accelerate_spins, kick_disks, move_bodies, top_acceleration
 from .jit import inlined, internal, kernel
 from .neighbours import list_is_stale, rebuild_list
+from .ordering import sort_if_due
 
 
 @inlined
@@ -209,8 +210,10 @@ def prime(st, prm, ws):
 
     Returns a status code (list overflow is the only failure).
     """
-    if prm.verlet_list and rebuild_list(st, prm, ws) < 0:
-        return FAIL_LIST_OVERFLOW
+    if prm.verlet_list:
+        sort_if_due(st, prm, ws)
+        if rebuild_list(st, prm, ws) < 0:
+            return FAIL_LIST_OVERFLOW
     if prm.integrator == INT_VERLET:
         start_of_step_forces(st, prm, ws, 0.0, 0.0)
         st.counters[0].overlaps = ws.ev[0].overlaps

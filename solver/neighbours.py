@@ -183,20 +183,34 @@ def _candidates_all(i, pos, top, prm, buf):
     return n
 
 
+@inlined
+def cell_grid(y_top, prm, max_cells):
+    """The grid of cells of side >= d + skin [m] up to the top row at y_top [m], in at most
+    `max_cells` cells: (nx, ny, cell width [m], cell height [m])."""
+    reach = prm.reach + prm.skin
+    nx = max(1, int(prm.period / reach))
+    ny = min(max(1, int((max(y_top, 0.0) + reach) / reach) + 1), max_cells // nx)
+    return nx, ny, prm.period / nx, reach
+
+
+@inlined
+def cell_column_row(x, y, grid):
+    """The column and row of the `cell_grid` `grid` holding a disk at (x, y) [m]."""
+    nx, ny, cell_w, cell_h = grid
+    return min(int(x / cell_w), nx - 1), min(max(int(y / cell_h), 0), ny - 1)
+
+
 @unit
 def _sort_into_cells(pos, top, prm, ws):
     """Bin the disks into cells of side >= d + skin up to the top row; returns (nx, ny)."""
     n_free = pos.shape[0]
-    reach = prm.reach + prm.skin
-    nx = max(1, int(prm.period / reach))
-    ny = min(max(1, int((max(top.y, 0.0) + reach) / reach) + 1), ws.cell_fill.shape[0] // nx)
-    cell_w = prm.period / nx
+    grid = cell_grid(top.y, prm, ws.cell_fill.shape[0])
+    nx, ny = grid[0], grid[1]
     start = ws.cell_start
     for c in range(nx * ny + 1):
         start[c] = 0
     for i in range(n_free):
-        gx = min(int(pos[i, 0] / cell_w), nx - 1)
-        gy = min(max(int(pos[i, 1] / reach), 0), ny - 1)
+        gx, gy = cell_column_row(pos[i, 0], pos[i, 1], grid)
         ws.cell_of[i] = gy * nx + gx
         start[ws.cell_of[i] + 1] += 1
     for c in range(nx * ny):

@@ -122,8 +122,10 @@ RHEOLOGY_PROFILES = _names("profile", "rheology")
 #: wide predict in cells (solver.eventdriven.cell_loop); 4: the solid-fraction profile is
 #: the disks' area within each bin (each disk cut by the bins' edges), not their centres'
 #: count times a disk's area, and the central layer's solid fraction the same; its
-#: coordination number leaves the rattlers out (counted apart)
-KERNEL_VERSION = 4
+#: coordination number leaves the rattlers out (counted apart); 5: scenes of the soft method
+#: in several parts renumber their disks in space (solver.ordering), which changes the order
+#: of their sums
+KERNEL_VERSION = 5
 #: the version of the rows computed before the version was recorded
 UNRECORDED_KERNEL_VERSION = 1
 

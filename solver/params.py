@@ -48,6 +48,11 @@ class Params(NamedTuple):
     reach: float  #: largest contact distance, the largest diameter (1 + w) d [m]
     mu_p: float  #: particle friction coefficient [-] (0: smooth disks)
     k_t: float  #: tangential stiffness [N/m] (pairs of diameter-d disks)
+    sort_every: int  #: list rebuilds between renumberings in space (solver.ordering); 0: never
+
+
+#: list rebuilds between two renumberings in space of a scene that sorts (solver.ordering)
+SORT_EVERY_REBUILDS = 16
 
 
 def make_params(config: RunConfig) -> Params:
@@ -81,6 +86,7 @@ def make_params(config: RunConfig) -> Params:
         reach=config.spacing_d * d,
         mu_p=p.friction,
         k_t=p.kt,
+        sort_every=SORT_EVERY_REBUILDS if config.sorts_in_space else 0,
     )
 
 
@@ -110,6 +116,7 @@ class Workspace(NamedTuple):
     contacts: np.ndarray  #: (N,) int32 each disk's contacts at a rheology sample, or (0,)
     cell_disks: np.ndarray  #: (N,) int64 disks sorted by cell
     candidates: np.ndarray  #: (MAX_CANDIDATES,) int64 partners of one disk
+    held: np.ndarray  #: (2,) records.HIST, histories in flight while the list is renumbered
     trq: np.ndarray  #: (N,) torques [N m] (friction only, else (0,))
     spill_trq: np.ndarray  #: (P,) torques spilled onto higher parts [N m] (friction, R > 1)
     #: None with one part; with several, a (0,) array, so that only such scenes compile the
@@ -164,6 +171,7 @@ def make_workspace(n_free: int, prm: Params, capacity: int, rheology: bool = Fal
         contacts=np.zeros(n_free if rheology else 0, dtype=np.int32),
         cell_disks=np.zeros(n_free, dtype=np.int64),
         candidates=np.zeros(MAX_CANDIDATES, dtype=np.int64),
+        held=np.zeros(2, dtype=rec.HIST),
         trq=np.zeros(n_free if rough else 0),
         spill_trq=np.zeros(spill if rough else 0),
         threads=np.zeros(0) if prm.parts > 1 else None,

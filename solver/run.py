@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import kinds, records
-from .codes import COLLAPSE, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, OK
+from .codes import COLLAPSE, DISK_FAILURES, FAIL_FLEW_OFF, FAIL_LIST_OVERFLOW, OK
 from .config import RunConfig
 from .eventdriven.method import EventDriven
 from .failures import SolverFailure, describe, energy_failure
@@ -84,8 +84,10 @@ class Simulation:
         self.events: EventDriven | None = None
         if self.state.event_driven:
             self.events = EventDriven(config, self.state, self.params)
-        elif fresh:
-            self.prime()
+        else:
+            self._number_disks()
+            if fresh:
+                self.prime()
         self.record = record if record is not None else RunRecord(start_energy=self.energies())
         #: events of the next soft kernel call (solver.run.CALL_SECONDS)
         self.call_events = min(FIRST_CALL_EVENTS, EVENTS_PER_CALL)
@@ -99,6 +101,18 @@ class Simulation:
                                         self.state.has("rheo"))  # fmt: skip
         for name in ("loop", "pending", "part_sums"):
             getattr(self.workspace, name)[:] = getattr(old, name)
+
+    def _number_disks(self) -> None:
+        """Give the disks permanent ids before the soft method may renumber them (a fresh
+        run's, or one resumed from a version that did not renumber: the slots it left)."""
+        if self.params.sort_every > 0:
+            self.state = self.state.numbered()
+
+    def _failure(self, code: int, info: np.ndarray, hard_disks: bool = False) -> SolverFailure:
+        """The failure of kernel status `code`, naming disks by their permanent ids."""
+        if code in DISK_FAILURES and int(info[0]["index"]) >= 0:
+            info[0]["index"] = self.state.body_ids(np.array([info[0]["index"]]))[0]
+        return describe(code, info[0], self.config, hard_disks)
 
     def prime(self) -> None:
         """Build the pair list and the forces of a state the soft method starts from (at
@@ -135,13 +149,13 @@ class Simulation:
                                        collisions)  # fmt: skip
             kinds.mark_compiled(kinds.kinds_of(self.config)[0])
             if auto and code in COLLAPSE:
-                self._hand_over(describe(code, info[0], self.config, hard_disks=True))
+                self._hand_over(self._failure(code, info, hard_disks=True))
             elif auto and code == FAIL_FLEW_OFF and start is not None:
-                thrown = describe(code, info[0], self.config, hard_disks=True)
+                thrown = self._failure(code, info, hard_disks=True)
                 self.state = start
                 self._hand_over(thrown)
             elif code != OK:
-                raise describe(code, info[0], self.config, hard_disks=True)
+                raise self._failure(code, info, hard_disks=True)
             elif progress is not None and self.state.event_driven:
                 progress(self.time, int(self.state.guard[0]["collisions"]), 0)
         while self.time < t_end:
@@ -159,7 +173,7 @@ class Simulation:
                 self._grow_list()
                 continue
             if code != OK:
-                raise describe(code, info[0], self.config)
+                raise self._failure(code, info)
             if progress is not None:
                 counters = self.state.counters[0]
                 progress(self.time, int(counters["steps"]), int(counters["jumps"]))
@@ -183,6 +197,7 @@ class Simulation:
         self.record.handover = {"time": self.time, "cause": failure.cause, "reason": reason}
         self.state = soft_state(self.state)
         self.events = None
+        self._number_disks()
         self.prime()
 
     def close_interval(self) -> dict:

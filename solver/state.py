@@ -24,10 +24,11 @@ PAIR_DTYPE = np.int32
 LIST_SLOTS_PER_DISK = 4
 #: the fields only some scenes use: of length 0 where unused, so that every scene's state has
 #: the same types and one compiled loop serves them all
-OPTIONAL = ("radius", "omega", "alpha", "pair_tan", "rheo", "last_collision", "guard")
+OPTIONAL = ("radius", "omega", "alpha", "pair_tan", "rheo", "last_collision", "guard", "ids")
 _NO_FLOATS = np.zeros(0)
 _NO_RHEO = np.zeros(0, dtype=rec.RHEO)
 _NO_GUARD = np.zeros(0, dtype=rec.GUARD)
+_NO_IDS = np.zeros(0, dtype=PAIR_DTYPE)
 
 
 class SolverState(NamedTuple):
@@ -54,6 +55,9 @@ class SolverState(NamedTuple):
     # the event-driven method's own (solver.eventdriven)
     last_collision: np.ndarray = _NO_FLOATS  #: (N,) time of each disk's last collision [s]
     guard: np.ndarray = _NO_GUARD  #: (1,) records.GUARD, the collapse guard's window
+    #: (N,) int32 permanent id of the disk in each slot, in a scene renumbered in space
+    #: (solver.ordering); (0,) where slot and id are one
+    ids: np.ndarray = _NO_IDS
 
     def copy(self) -> SolverState:
         """A deep copy (the kernels change arrays in place)."""
@@ -66,6 +70,30 @@ class SolverState(NamedTuple):
     def has(self, name: str) -> bool:
         """Whether the scene carries the optional field `name` (OPTIONAL)."""
         return len(getattr(self, name)) > 0
+
+    def by_id(self, values: np.ndarray) -> np.ndarray:
+        """Per-disk `values` of this state's slots, (N, ...), in permanent-id order (a new
+        array)."""
+        if not self.has("ids"):
+            return values.copy()
+        ordered = np.empty_like(values)
+        ordered[self.ids] = values
+        return ordered
+
+    def body_ids(self, bodies: np.ndarray) -> np.ndarray:
+        """The permanent ids of `bodies`: free disks' slots (< N) become their ids, wall
+        disks (>= N) keep their numbers."""
+        if not self.has("ids"):
+            return bodies
+        n = len(self.pos)
+        free = bodies < n
+        return np.where(free, self.ids[np.where(free, bodies, 0)], bodies).astype(bodies.dtype)
+
+    def numbered(self) -> SolverState:
+        """The state with permanent ids, each disk's its slot where it has none yet."""
+        if self.has("ids"):
+            return self
+        return self._replace(ids=np.arange(len(self.pos), dtype=PAIR_DTYPE))
 
     @property
     def event_driven(self) -> bool:

@@ -103,7 +103,7 @@ class _DirectoryRun:
         self.frames = ckpt.meta["snapshot_frames"] if ckpt else 0  # frames handed to the writer
         if config.snapshots:
             state = self.sim.state
-            sizes = 2.0 * state.radius if state.has("radius") else None
+            sizes = 2.0 * state.by_id(state.radius) if state.has("radius") else None
             layout = Layout(config.n_free, config.scene.width, package_version(), sizes)
             self.trajectory = TrajectoryWriter(run_dir, layout, self.frames)
             if ckpt is None:
@@ -170,10 +170,10 @@ class _DirectoryRun:
         listed = slice(0, s.n_pairs)
         force = s.pair_hist["f"][listed]
         touching = force != 0.0  # the linear dashpot's pulling contacts bear force too
-        contacts = (s.pair_i[listed][touching].copy(), s.pair_j[listed][touching].copy(),
+        contacts = (s.body_ids(s.pair_i[listed][touching]), s.body_ids(s.pair_j[listed][touching]),
                     force[touching].copy())  # fmt: skip
         self.frames += 1
-        snap = Snapshot(int(s.counters[0]["steps"]), self.sim.time, s.pos.copy(), s.vel.copy(),
+        snap = Snapshot(int(s.counters[0]["steps"]), self.sim.time, s.by_id(s.pos), s.by_id(s.vel),
                         walls, wall_vel, prm.period, float(top["y"]), float(top["x"]), prm.d,
                         contacts)  # fmt: skip
         self.writer.submit(self.trajectory.append, snap)
