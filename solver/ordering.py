@@ -3,8 +3,9 @@ solver.forces) are stored in the order of the cells they lie in, so that a disk'
 lie near it in memory. Only the kernels of such scenes hold this code (`threads_only`): the
 others compile none of it.
 
-A flow mixes its disks: started in lattice order, a disk's partners drift far apart in the
-arrays, and every pair then costs a cache miss. Every `prm.sort_every`-th list rebuild
+A flow can mix its disks: started in lattice order, a disk's partners may drift far apart
+in the arrays, and once the state outgrows the caches every such pair costs a cache miss
+(docs/notes/speed-experiments.md measures when it does). Every `prm.sort_every`-th list rebuild
 (counted by the state's rebuild counter, so a resumed run sorts where the uninterrupted one
 did) first moves every per-disk array into cell order, column by column of cells in a cell
 wider than tall (row by row otherwise), keeping the order of the disks within a cell. The
@@ -40,8 +41,8 @@ def sort_if_due(st, prm, ws):
 
 @kernel
 def renumber(st, prm, ws):
-    """Renumber the disks of `st` (which carries ids) in space now, outside any rebuild:
-    the pair list stays valid, renumbered with them."""
+    """Renumber the disks of `st` in space now, outside any rebuild (its ids, where it
+    carries them, move with the disks): the pair list stays valid, renumbered with them."""
     _sort_in_space(st, prm, ws)
 
 

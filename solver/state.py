@@ -89,6 +89,13 @@ class SolverState(NamedTuple):
         free = bodies < n
         return np.where(free, self.ids[np.where(free, bodies, 0)], bodies).astype(bodies.dtype)
 
+    def slots_of(self, disks: np.ndarray | list[int]) -> np.ndarray:
+        """The slots holding the free disks of permanent ids `disks`."""
+        wanted = np.asarray(disks)
+        if not self.has("ids"):
+            return wanted
+        return np.argsort(self.ids)[wanted]
+
     def numbered(self) -> SolverState:
         """The state with permanent ids, each disk's its slot where it has none yet."""
         if self.has("ids"):

@@ -58,12 +58,18 @@ def test_disk_crossing_the_floor_is_caught():
 @pytest.mark.parametrize("parts", [1, 2, 3])
 def test_the_lowest_disk_out_of_the_cell_is_named_in_any_partitions(parts, integrator):
     """The move notes, part by part, the first disk it put out of the cell: of disks 13, 27 and
-    30 sent through the floor (in one part, or 13 in a part below the other two), 13 is named."""
+    30 sent through the floor, the one in the lowest slot is named by its id (13 in one part;
+    with several, the parts' disks are renumbered in space, solver.ordering)."""
     config = thesis(scene={"width": 8, "rows": 4, "cols": 8}, run=SHORT,
                     numerics={"partitions": parts, "integrator": integrator})  # fmt: skip
     sim = Simulation(config)
-    sim.state.vel[[30, 27, 13], 1] = -1e5
-    with pytest.raises(SolverFailure, match="disk 13 left the cell below the floor") as caught:
+    sent = np.array([30, 27, 13])
+    slots = sim.state.slots_of(sent)
+    assert np.array_equal(sim.state.body_ids(slots), sent)
+    sim.state.vel[slots, 1] = -1e5
+    named = 13 if parts == 1 else int(sent[np.argmin(slots)])
+    message = f"disk {named} left the cell below the floor"
+    with pytest.raises(SolverFailure, match=message) as caught:
         sim.advance_to(1e-5)
     assert caught.value.cause == "left_cell"
 

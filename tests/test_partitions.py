@@ -87,8 +87,10 @@ def test_partitions_change_only_the_rounding():
         sim.advance_to(2e-5)  # 200 steps: too short for rounding differences to grow
     assert one.state.counters[0]["steps"] == three.state.counters[0]["steps"] == 200
     d = one.config.particles.diameter
-    np.testing.assert_allclose(three.state.pos, one.state.pos, rtol=0, atol=1e-12 * d)
-    np.testing.assert_allclose(three.state.vel, one.state.vel, rtol=1e-9, atol=1e-12)
+    # a scene of several parts renumbers its disks (solver.ordering): compare them by id
+    pos, vel = three.state.by_id(three.state.pos), three.state.by_id(three.state.vel)
+    np.testing.assert_allclose(pos, one.state.pos, rtol=0, atol=1e-12 * d)
+    np.testing.assert_allclose(vel, one.state.vel, rtol=1e-9, atol=1e-12)
 
 
 def test_default_partitions_follow_the_scene():
