@@ -200,27 +200,35 @@ def cell_column_row(x, y, grid):
     return min(int(x / cell_w), nx - 1), min(max(int(y / cell_h), 0), ny - 1)
 
 
-@unit
-def _sort_into_cells(pos, top, prm, ws):
-    """Bin the disks into cells of side >= d + skin up to the top row; returns (nx, ny)."""
-    n_free = pos.shape[0]
-    grid = cell_grid(top.y, prm, ws.cell_fill.shape[0])
+@inlined
+def bin_disks(pos, grid, column_major, ws):
+    """Bin the disks at `pos` into the cells of `cell_grid` `grid`, numbered row by row (or,
+    with `column_major`, column by column): each disk's cell into ws.cell_of, the disks
+    cell by cell, in their order within a cell, into ws.cell_disks, each cell's first slot
+    there into ws.cell_start."""
     nx, ny = grid[0], grid[1]
     start = ws.cell_start
     for c in range(nx * ny + 1):
         start[c] = 0
-    for i in range(n_free):
+    for i in range(pos.shape[0]):
         gx, gy = cell_column_row(pos[i, 0], pos[i, 1], grid)
-        ws.cell_of[i] = gy * nx + gx
+        ws.cell_of[i] = gx * ny + gy if column_major else gy * nx + gx
         start[ws.cell_of[i] + 1] += 1
     for c in range(nx * ny):
         start[c + 1] += start[c]
         ws.cell_fill[c] = start[c]
-    for i in range(n_free):
+    for i in range(pos.shape[0]):
         c = ws.cell_of[i]
         ws.cell_disks[ws.cell_fill[c]] = i
         ws.cell_fill[c] += 1
-    return nx, ny
+
+
+@unit
+def _sort_into_cells(pos, top, prm, ws):
+    """Bin the disks into cells of side >= d + skin up to the top row; returns (nx, ny)."""
+    grid = cell_grid(top.y, prm, ws.cell_fill.shape[0])
+    bin_disks(pos, grid, False, ws)
+    return grid[0], grid[1]
 
 
 @unit

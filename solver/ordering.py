@@ -21,7 +21,7 @@ import numpy as np
 
 from .grains import has
 from .jit import inlined, internal, kernel, threads_only
-from .neighbours import cell_column_row, cell_grid
+from .neighbours import bin_disks, cell_grid
 
 
 @inlined
@@ -72,27 +72,10 @@ _sort_where_parts = threads_only(_sort_in_space)
 def _cell_order(pos, y_top, prm, ws):
     """The new order of the disks at `pos`: ws.cell_disks[k] = old slot of new slot k,
     ws.cell_of[i] = new slot of old slot i (a stable counting sort by cell)."""
-    n = pos.shape[0]
     grid = cell_grid(y_top, prm, ws.cell_fill.shape[0])
-    nx, ny = grid[0], grid[1]
-    by_columns = nx >= ny
-    start, fill = ws.cell_start, ws.cell_fill
-    for c in range(nx * ny + 1):
-        start[c] = 0
-    for i in range(n):
-        gx, gy = cell_column_row(pos[i, 0], pos[i, 1], grid)
-        key = gx * ny + gy if by_columns else gy * nx + gx
-        ws.cell_of[i] = key
-        start[key + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-        fill[c] = start[c]
-    for i in range(n):
-        key = ws.cell_of[i]
-        slot = fill[key]
-        fill[key] += 1
-        ws.cell_disks[slot] = i
-        ws.cell_of[i] = slot
+    bin_disks(pos, grid, grid[0] >= grid[1], ws)
+    for k in range(pos.shape[0]):
+        ws.cell_of[ws.cell_disks[k]] = k
 
 
 @inlined
