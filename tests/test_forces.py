@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from naive import naive_forces
+from naive import naive_forces, overlaps
 
 from snoflo.solver import RunConfig
 from snoflo.solver import records as rec
@@ -140,3 +140,44 @@ def test_a_multi_contact_across_parts_is_found(chain, multi):
     assert ev["active"] == chain - 1
     assert ev["multi"] == multi and ev["multi_overlap"] == multi
     np.testing.assert_allclose(frc.sum(axis=0), 0.0, atol=1e-12 * np.abs(frc).max())
+
+
+@pytest.mark.parametrize("parts", [1, 2, 3])
+@pytest.mark.parametrize("spacing", [0.99, 1.0, 1.02, 1.05])
+def test_multi_contact_flags_match_a_count_of_each_bodys_contacts(spacing, parts):
+    """The two flags (some body with two or more active contacts; with two or more
+    overlaps) against a count of every body's contacts, free and wall, from loose packings
+    to dense ones where a part stops counting once it has set both. The packing is first
+    pressed 1 % lower, so that the Walton-Braun contacts then unload and those within their
+    plastic offset overlap without force: active contacts and overlaps differ."""
+    flags = []
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        config = RunConfig.model_validate({"scene": {"width": 8, "rows": 4, "cols": 8},
+                                           "particles": {"k_unload": 1.0e6}})  # fmt: skip
+        d = config.particles.diameter
+        prm = make_params(config)._replace(parts=parts)
+        pos = random_packing(rng, 32, 8, 4, d) * spacing / 0.97
+        pos[:, 0] = np.mod(pos[:, 0], 8 * d)
+        y_top = pos[:, 1].max() + rng.uniform(0.9, 1.1) * d
+        top = top_record(y_top, rng.uniform(0, 8 * d))
+        pressed = pos * [1.0, 0.99]
+        pi, pj = all_pairs(32, 8)
+        hist = empty_history(len(pi))
+        evaluate(pressed, top_record(0.99 * y_top, top[0]["x"]), pi, pj, hist, prm)
+        _, ev = evaluate(pos, top, pi, pj, hist, prm)
+        # the contact law by hand: loaded to delta_max, a contact unloads along K2 and
+        # pushes while delta > delta_0 = delta_max (1 - K1/K2)
+        delta = overlaps(pos, y_top, top[0]["x"], 0.0, d, 8)
+        delta_max = overlaps(pressed, 0.99 * y_top, top[0]["x"], 0.0, d, 8)
+        active = (delta > 0) & ((delta >= delta_max) | (delta > delta_max * prm.plastic))
+        overlapping = delta > 0
+        assert ev["overlaps"] == overlapping.sum() // 2
+        assert ev["active"] == active.sum() // 2
+        assert ev["multi"] == int(active.sum(axis=1).max() >= 2)
+        assert ev["multi_overlap"] == int(overlapping.sum(axis=1).max() >= 2)
+        flags.append((int(ev["multi"]), int(ev["multi_overlap"])))
+    if spacing <= 1.0:
+        assert all(m == mo == 1 for m, mo in flags)
+    if spacing >= 1.05:
+        assert any(mo == 1 and m == 0 for m, mo in flags), flags
