@@ -3,11 +3,11 @@
     python -m bench [--out bench/results] [--figures docs/figures] [--only NAME ...]
 
 Runs, in order: solver_speed, checkpoints, results_file, accuracy, confidence, timestep,
-stability, scaling, memory_order, renumbered_statistics, friction_speed, late_window,
-rheology, lammps_rheology, rheology_walls, methods, stiffness, throws, event_scaling,
-campaign, figures, render, service, reliability and executors (bench.interleaved and
-bench.instructions, which compare two checkouts, and bench.screenshots, which photographs
-the web page, run on their own).
+stability, scaling, memory_order, renumbered_statistics, force_loop, friction_speed,
+late_window, rheology, lammps_rheology, rheology_walls, methods, stiffness, throws,
+event_scaling, campaign, figures, render, service, reliability and executors
+(bench.interleaved and bench.instructions, which compare two checkouts, and
+bench.screenshots, which photographs the web page, run on their own).
 Each writes <name>.json (and its charts) into --out, except figures, which reads
 campaign.json from --out and writes the validation page's figures, tables and
 counting_agreement.json into --figures. service, reliability and executors start `snoflo
@@ -33,6 +33,7 @@ ORDER = (
     "scaling",
     "memory_order",
     "renumbered_statistics",
+    "force_loop",
     "friction_speed",
     "late_window",
     "rheology",
