@@ -89,7 +89,8 @@ def pair_law(radius, i, j, n_free, d, k1, k2, kt):
     ri = radius[i]
     rj = radius[j] if j < n_free else 0.5 * d
     scale = 4.0 * ri * rj / ((ri + rj) * d)
-    return ri + rj, k1 * scale, k2 * scale, kt * scale
+    reach = contact_distance(radius, i, j, n_free, d)
+    return reach, k1 * scale, k2 * scale, kt * scale
 
 
 @inlined
