@@ -25,13 +25,13 @@ from .grains import (
     approach_speed,
     clear_torques,
     contact_distance,
-    equal_smooth,
+    equal_sizes,
     gather_torque,
     grains_of,
+    has,
     pair_law,
     radius_of,
     reduced_mass,
-    smooth,
     spill_torque,
     tangential_energy,
     tangential_force,
@@ -239,10 +239,11 @@ def _evaluate_part_of(
     c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts, spills, spans, report,
     grains,
 ):  # fmt: skip
-    """`_evaluate_part`, in a copy of its own for equal smooth disks (solver.grains.smooth)."""
-    if equal_smooth(grains.radius, grains.omega):
+    """`_evaluate_part`, in a copy of its own for disks of one size
+    (solver.grains.equal_sizes)."""
+    if not has(grains.radius):
         _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
-                       spills, spans, report, smooth(grains))  # fmt: skip
+                       spills, spans, report, equal_sizes(grains))  # fmt: skip
     else:
         _evaluate_part(c, n_parts, pos, top, pair_i, pair_j, n_pairs, hist, prm, frc, counts,
                        spills, spans, report, grains)  # fmt: skip

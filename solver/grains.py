@@ -2,9 +2,11 @@
 
 A scene of equal smooth disks carries no radii, no spins and no tangential springs: those
 fields of the state are arrays of length 0. Each helper here tests the length of the field
-it is given, a test whose answer never changes in a run (so the branch predictor learns it
-on the first step), and either returns what the thesis's disks need or does the extra work.
-One compiled loop thus serves every scene, with no byte of state for what it does not use.
+it is given and either returns what the thesis's disks need or does the extra work, with no
+byte of state for what a scene does not use. Friction is a kind of its own: a frictionless
+scene's Grains hold its friction fields sliced to a length the compiler knows (`grains_of`),
+so its kernels compile none of it. Sizes are tested at run time, and the long loops run in a
+copy of their own for disks of one size (`equal_sizes`).
 
 Friction (Cundall & Strack, Geotechnique 29, 47 (1979)): a tangential spring k_t per contact
 whose stretch xi is kept in the contact history (`pair_tan`), grown by the relative tangential
@@ -16,7 +18,7 @@ scalar along the current tangent t = (-n_y, n_x) and stays projected as the cont
 import math
 from typing import Any, NamedTuple
 
-from .jit import inlined, unit
+from .jit import inlined, switch, unit
 
 #: the moment of inertia of a uniform disk, I = m r^2 / 2
 INERTIA_FACTOR = 0.5
@@ -46,10 +48,28 @@ class Grains(NamedTuple):
 
 
 @inlined
-def grains_of(st, ws, h, half):
-    """The Grains of state `st` and workspace `ws` for an evaluation after a move of h."""
+def _rough_grains(mu_p, st, ws, h, half):
+    """The Grains of a frictional scene (friction coefficient mu_p)."""
     return Grains(st.radius, st.pair_tan, st.omega, st.alpha, ws.trq, ws.spill_trq, st.vel,
                   st.acc, h, half, ws.zeta)  # fmt: skip
+
+
+@inlined
+def _smooth_grains(st, ws, h, half):
+    """The Grains of a frictionless scene, its friction fields sliced to a length the
+    compiler knows (0), so that no friction compiles into its kernels."""
+    return Grains(st.radius, st.pair_tan[:0], st.omega[:0], st.alpha[:0], ws.trq[:0],
+                  ws.spill_trq[:0], st.vel, st.acc, h, half, ws.zeta)  # fmt: skip
+
+
+#: the Grains by the scene's friction (solver.params.Workspace.mu_p: None where smooth)
+_grains_by_friction = switch(_rough_grains, _smooth_grains)
+
+
+@inlined
+def grains_of(st, ws, h, half):
+    """The Grains of state `st` and workspace `ws` for an evaluation after a move of h."""
+    return _grains_by_friction(ws.mu_p, st, ws, h, half)
 
 
 @inlined
@@ -59,15 +79,15 @@ def equal_smooth(radius, omega):
 
 
 @inlined
-def smooth(grains):
-    """Grains `grains` of equal smooth disks with every optional field sliced to length 0: the same
-    types, but lengths the compiler knows. A loop called once with `smooth(grains)` under an
-    `equal_smooth` test and once with `grains` compiles twice, the first copy with none of the
-    optional fields' tests, which LLVM does not take out of a long loop by itself (see
-    docs/development.md)."""
-    return Grains(grains.radius[:0], grains.tan[:0], grains.omega[:0], grains.alpha[:0],
-                  grains.trq[:0], grains.spill_trq[:0], grains.vel, grains.acc, grains.h,
-                  grains.half, grains.zeta)  # fmt: skip
+def equal_sizes(grains):
+    """Grains `grains` with the radii sliced to length 0: the same types, but a length the
+    compiler knows. A loop called once with `equal_sizes(grains)` under a test that the
+    scene has no radii and once with `grains` compiles twice, the first copy with none of
+    the sizes' tests, which LLVM does not take out of a long loop by itself (see
+    docs/development.md); friction is a kind of its own (`grains_of`)."""
+    return Grains(grains.radius[:0], grains.tan, grains.omega, grains.alpha, grains.trq,
+                  grains.spill_trq, grains.vel, grains.acc, grains.h, grains.half,
+                  grains.zeta)  # fmt: skip
 
 
 @inlined

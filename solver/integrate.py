@@ -17,11 +17,12 @@ from numba import prange
 from .forces import part_bounds
 from .geometry import wrap
 from .grains import (
+    equal_sizes,
     equal_smooth,
     grains_of,
+    has,
     mass_of,
     mass_weighted,
-    smooth,
     spin_free,
     spin_kick,
     spin_kick_1988,
@@ -40,7 +41,8 @@ def outside_cell(x, y, y_top):
 @inlined
 def _move_disks(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list, part, radius,
                 omega, alpha, frc):  # fmt: skip
-    """`_move_range`, in a copy of its own for equal smooth disks (see solver.grains.smooth)."""
+    """`_move_range`, in a copy of its own for equal smooth disks (as
+    solver.grains.equal_sizes does for the evaluation)."""
     if equal_smooth(radius, omega):
         _move_range(lo, hi, pos, vel, acc, ref_pos, prm, h, kick_1988, y_top, check_list, part,
                     radius[:0], omega[:0], alpha[:0], frc)  # fmt: skip
@@ -178,9 +180,9 @@ def top_acceleration(fy, prm):
 
 @inlined
 def _kick_disks(lo, hi, vel, acc, frc, prm, h, grains):
-    """`_kick_range`, in a copy of its own for equal smooth disks (see solver.grains.smooth)."""
-    if equal_smooth(grains.radius, grains.omega):
-        _kick_range(lo, hi, vel, acc, frc, prm, h, smooth(grains))
+    """`_kick_range`, in a copy of its own for disks of one size (solver.grains.equal_sizes)."""
+    if not has(grains.radius):
+        _kick_range(lo, hi, vel, acc, frc, prm, h, equal_sizes(grains))
     else:
         _kick_range(lo, hi, vel, acc, frc, prm, h, grains)
 
@@ -223,9 +225,10 @@ def kick_disks(st, prm, ws, h):
 
 @inlined
 def _accelerate_disks(lo, hi, acc, frc, prm, grains):
-    """`_accelerate_range`, in a copy of its own for equal smooth disks (solver.grains.smooth)."""
-    if equal_smooth(grains.radius, grains.omega):
-        _accelerate_range(lo, hi, acc, frc, prm, smooth(grains))
+    """`_accelerate_range`, in a copy of its own for disks of one size
+    (solver.grains.equal_sizes)."""
+    if not has(grains.radius):
+        _accelerate_range(lo, hi, acc, frc, prm, equal_sizes(grains))
     else:
         _accelerate_range(lo, hi, acc, frc, prm, grains)
 

@@ -4,10 +4,11 @@ machine has cores).
 
 What a run's compiled code depends on is its kind: the method (soft disks, or hard ones over
 all pairs or in cells), the soft method's integrator, whether its loops run part by part
-on threads (large scenes), and whether its contact law has a dashpot (`-dashpot`: the linear
-dashpot's force is compiled only into kernels of its own, so the other laws pay nothing for
-it). Friction, sizes, the rheology and the hysteretic laws are switched inside the same
-kernels, so they are no kind of their own.
+on threads (large scenes), whether its disks have friction (`-friction`) and whether its
+contact law has a dashpot (`-dashpot`): friction and the linear dashpot's force are compiled
+only into kernels of their own, so the scenes without them pay nothing for them. Sizes, the
+rheology and the hysteretic laws are switched inside the same kernels, so they are no kind
+of their own.
 
 After a kind's kernels have been compiled (or loaded from Numba's cache) for a run, a marker
 is written beside Numba's cache, keyed by the package's version, Numba's version and a hash
@@ -46,6 +47,8 @@ KINDS: dict[str, dict] = {
         "numerics": {"method": "event_driven"},
     },
     "verlet-dashpot": {"numerics": {"contact_law": DASHPOT_LAW}},
+    "verlet-friction": {"particles": {"friction": 0.4}},
+    "verlet-threaded-friction": {"particles": {"friction": 0.4}, "numerics": {"partitions": 2}},
 }
 #: the scene and duration every warm-up run shares (hard disks need a fast light flow)
 WARMUP_BASE = {
@@ -56,6 +59,8 @@ WARMUP_BASE = {
 COLLISION = "collision"
 #: what a law with a dashpot adds to the name of each kind it runs (its kernels' own copy)
 DASHPOT = "-dashpot"
+#: what friction adds to the name of each kind it runs (its kernels' own copy)
+FRICTION = "-friction"
 #: cold compile of each kind, rounded up from the slower of bench.compile's runs here [s]
 COMPILE_S = {
     "verlet": 25,
@@ -69,9 +74,9 @@ COMPILE_S = {
 
 
 def compile_estimate(kind: str) -> int:
-    """About how long a cold compile of `kind` takes [s]: a dashpot's copy as long as the
-    kind it copies."""
-    return COMPILE_S[kind.removesuffix(DASHPOT)]
+    """About how long a cold compile of `kind` takes [s]: a dashpot's or friction's copy as
+    long as the kind it copies."""
+    return COMPILE_S[kind.removesuffix(DASHPOT).removesuffix(FRICTION)]
 
 
 def law_suffix(contact_law: str) -> str:
@@ -89,7 +94,8 @@ def soft_kind(config: RunConfig) -> str:
     name = config.numerics.integrator
     assert name in INTEGRATORS
     threaded = "-threaded" if config.partitions > 1 else ""
-    return name + threaded + law_suffix(config.numerics.contact_law)
+    rough = FRICTION if config.particles.friction > 0.0 else ""
+    return name + threaded + rough + law_suffix(config.numerics.contact_law)
 
 
 def kinds_of(config: RunConfig) -> list[str]:
@@ -190,14 +196,15 @@ def compile_kind(kind: str) -> float:
     return time.perf_counter() - started
 
 
-#: the kinds `snoflo warmup` compiles: every kind of the thesis's laws, and the dashpot's
-#: commonest two (its threaded and 1988-integrator copies compile on their first run)
+#: the kinds `snoflo warmup` compiles: every kind of the thesis's laws, and the dashpot's and
+#: friction's commonest two (their other copies compile on their first run)
 ALL_KINDS = (*KINDS, COLLISION, COLLISION + DASHPOT)
 #: the order they are compiled in: one soft loop beside the event-driven one first, so that the
 #: other soft kinds and the collision load its cached units (a force evaluation, a list build,
 #: the steps) instead of compiling them again, two processes at the same time
 ORDER = ("verlet", "event-driven", "snoflo1988", "event-driven-cells", "verlet-threaded",
-         "snoflo1988-threaded", COLLISION, "verlet-dashpot", COLLISION + DASHPOT)  # fmt: skip
+         "snoflo1988-threaded", COLLISION, "verlet-dashpot", COLLISION + DASHPOT,
+         "verlet-friction", "verlet-threaded-friction")  # fmt: skip
 
 
 def warm_up(

@@ -125,6 +125,9 @@ class Workspace(NamedTuple):
     #: the linear dashpot's damping ratio [-]; None for the laws without a dashpot, so that
     #: only the dashpot's scenes compile its force (solver.jit.switch)
     zeta: float | None
+    #: the friction coefficient mu_p [-] of a frictional scene; None for smooth disks, so that
+    #: only frictional scenes compile friction (solver.grains.grains_of)
+    mu_p: float | None
 
 
 def damping_of(prm: Params) -> float | None:
@@ -176,4 +179,5 @@ def make_workspace(n_free: int, prm: Params, capacity: int, rheology: bool = Fal
         spill_trq=np.zeros(spill if rough else 0),
         threads=np.zeros(0) if prm.parts > 1 else None,
         zeta=damping_of(prm),
+        mu_p=prm.mu_p if rough else None,
     )

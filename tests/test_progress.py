@@ -106,6 +106,22 @@ def test_a_dashpot_run_is_a_kind_apart_with_its_own_collision():
     assert sorted(kinds.ORDER) == sorted(kinds.ALL_KINDS)
 
 
+def test_a_frictional_run_is_a_kind_apart():
+    rough = {"particles": {"friction": 0.4}, "numerics": {"contact_law": "linear_dashpot"}}
+    config = RunConfig.model_validate(rough)
+    assert kinds.kinds_of(config) == ["verlet-friction-dashpot"]
+    threaded = RunConfig.model_validate({"particles": {"friction": 0.4},
+                                         "numerics": {"partitions": 2}})  # fmt: skip
+    assert kinds.soft_kind(threaded) == "verlet-threaded-friction"
+    smooth = RunConfig.model_validate({"particles": {"friction": 0.0}})
+    assert kinds.soft_kind(smooth) == "verlet"
+    assert (
+        kinds.compile_estimate("verlet-threaded-friction-dashpot")
+        == kinds.COMPILE_S["verlet-threaded"]
+    )
+    assert {"verlet-friction", "verlet-threaded-friction"} <= set(kinds.ALL_KINDS)
+
+
 def test_a_kind_is_marked_compiled_after_its_first_run_and_only_then(tmp_path, monkeypatch):
     from snoflo.solver.run import run_config
 
