@@ -48,7 +48,6 @@ KINDS: dict[str, dict] = {
     },
     "verlet-dashpot": {"numerics": {"contact_law": DASHPOT_LAW}},
     "verlet-friction": {"particles": {"friction": 0.4}},
-    "verlet-threaded-friction": {"particles": {"friction": 0.4}, "numerics": {"partitions": 2}},
 }
 #: the scene and duration every warm-up run shares (hard disks need a fast light flow)
 WARMUP_BASE = {
@@ -196,15 +195,15 @@ def compile_kind(kind: str) -> float:
     return time.perf_counter() - started
 
 
-#: the kinds `snoflo warmup` compiles: every kind of the thesis's laws, and the dashpot's and
-#: friction's commonest two (their other copies compile on their first run)
+#: the kinds `snoflo warmup` compiles: every kind of the thesis's laws, the dashpot's commonest
+#: two and friction's commonest one (their other copies compile on their first run)
 ALL_KINDS = (*KINDS, COLLISION, COLLISION + DASHPOT)
 #: the order they are compiled in: one soft loop beside the event-driven one first, so that the
 #: other soft kinds and the collision load its cached units (a force evaluation, a list build,
 #: the steps) instead of compiling them again, two processes at the same time
 ORDER = ("verlet", "event-driven", "snoflo1988", "event-driven-cells", "verlet-threaded",
          "snoflo1988-threaded", COLLISION, "verlet-dashpot", COLLISION + DASHPOT,
-         "verlet-friction", "verlet-threaded-friction")  # fmt: skip
+         "verlet-friction")  # fmt: skip
 
 
 def warm_up(

@@ -119,7 +119,7 @@ def test_a_frictional_run_is_a_kind_apart():
         kinds.compile_estimate("verlet-threaded-friction-dashpot")
         == kinds.COMPILE_S["verlet-threaded"]
     )
-    assert {"verlet-friction", "verlet-threaded-friction"} <= set(kinds.ALL_KINDS)
+    assert "verlet-friction" in kinds.ALL_KINDS
 
 
 def test_a_kind_is_marked_compiled_after_its_first_run_and_only_then(tmp_path, monkeypatch):
