@@ -82,7 +82,7 @@ def measure(rows: int, cols: int, width: int, repeats: int, extra: dict | None =
         steps = int(sim.state.counters[0]["steps"]) - steps0
     wall = min(walls)
     state_bytes = sum(a.nbytes for a in sim.state.arrays().values())
-    work_bytes = sum(a.nbytes for a in sim.workspace if a is not None)
+    work_bytes = sum(getattr(a, "nbytes", 0) for a in sim.workspace)  # None, floats: 0
     return {
         "disks": n,
         "rows": rows,
