@@ -18,13 +18,12 @@ Writes force_loop.json.
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 import time
-from pathlib import Path
 
 from .lammps_peer import WARM_STEPS
+from .late_window import window_parser
 from .output import machine
 from .scaling import cell
 
@@ -128,11 +127,7 @@ def main(argv=None) -> None:
 
     from snoflo.solver import Simulation
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("bench/results"))
-    parser.add_argument("--cols", type=int, default=1000)
-    parser.add_argument("--late-ms", type=float, default=20.0)
-    args = parser.parse_args(argv)
+    args = window_parser(__doc__.splitlines()[0]).parse_args(argv)
     numba.set_num_threads(1)
     config = cell(ROWS, args.cols, args.cols, {"numerics": {"partitions": 1}})
     sim = Simulation(config)

@@ -49,12 +49,18 @@ def peer(cols: int, friction: float, pair: str, skin: float, start_steps: int) -
     return in_fresh_process(code, 1, str(cols), str(friction), pair, str(skin), str(start_steps))
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def window_parser(description: str) -> argparse.ArgumentParser:
+    """The options of a benchmark of the scaling cell early and late: --out, --cols and
+    --late-ms."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
     parser.add_argument("--cols", type=int, default=1000)
     parser.add_argument("--late-ms", type=float, default=20.0)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> None:
+    args = window_parser(__doc__.splitlines()[0]).parse_args(argv)
     step = cell(ROWS, args.cols, args.cols).step
     windows = {"early": WARM_STEPS, "late": round(args.late_ms * 1e-3 / step)}
     rows = []
