@@ -49,7 +49,7 @@ class RunConfig(Section):
             raise ValueError(
                 f"scene.cols = {sc.cols} is wider than the cell: at most scene.width = {sc.width}"
             )
-        if sc.polydispersity > 0.0 and sc.cols * self.spacing_d > sc.width:
+        if self.polydisperse and sc.cols * self.spacing_d > sc.width:
             raise ValueError(
                 f"scene.cols = {sc.cols} disks at the lattice spacing (1 + w) d = "
                 f"{self.spacing_d:g} d do not fit in scene.width = {sc.width}: at most "
@@ -65,7 +65,7 @@ class RunConfig(Section):
                 f"numerics.partitions = {self.numerics.partitions} exceeds the "
                 f"{self.n_free} free disks"
             )
-        if self.run.rheology is False and sc.polydispersity > 0.0:
+        if self.run.rheology is False and self.polydisperse:
             raise ValueError(
                 "run.rheology = false needs disks of one size: the solid fraction of a "
                 "polydisperse run is measured with the rheology's area sums"
@@ -101,6 +101,16 @@ class RunConfig(Section):
     def n_free(self) -> int:
         """Free disks [-]."""
         return self.scene.rows * self.scene.cols
+
+    @property
+    def frictional(self) -> bool:
+        """Whether the disks carry tangential forces and spin (particles.friction > 0)."""
+        return self.particles.friction > 0.0
+
+    @property
+    def polydisperse(self) -> bool:
+        """Whether the disks' sizes are drawn (scene.polydispersity > 0)."""
+        return self.scene.polydispersity > 0.0
 
     @property
     def n_intervals(self) -> int:
@@ -219,7 +229,7 @@ class RunConfig(Section):
         w = self.scene.polydispersity
         if w > 0.0:
             dt = min(dt, self.law.stable_step(0.5 * m * (1 - w), k1, k2))
-        if self.particles.friction > 0.0:
+        if self.frictional:
             # 1/m_t = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j = 6/m for two equal uniform disks
             small = (1 - w) ** 2 * m
             omega_t = math.sqrt(self.particles.kt * (1 - w) * 6.0 / small)
@@ -245,7 +255,7 @@ class RunConfig(Section):
         """Whether the run measures the central layer's rheology (solver.rheology)."""
         if self.run.rheology is not None:
             return self.run.rheology
-        return self.particles.friction > 0.0 or self.scene.polydispersity > 0.0
+        return self.frictional or self.polydisperse
 
     @property
     def seeded(self) -> bool:
@@ -253,7 +263,7 @@ class RunConfig(Section):
         (solver.state), unless the run starts from another run's disks (run.start_from)."""
         if self.run.start_from is not None:
             return False
-        return self.scene.jitter > 0.0 or self.scene.polydispersity > 0.0
+        return self.scene.jitter > 0.0 or self.polydisperse
 
     @property
     def spacing_d(self) -> float:
@@ -265,7 +275,7 @@ class RunConfig(Section):
         """Height of the top row above which the block has flown off [d]."""
         if self.numerics.max_flow_depth is not None:
             return self.numerics.max_flow_depth
-        if self.scene.polydispersity > 0.0:
+        if self.polydisperse:
             return 4.0 * (self.scene.rows * self.spacing_d + 1)
         return 4.0 * (self.scene.rows + 1)
 

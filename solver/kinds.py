@@ -93,7 +93,7 @@ def soft_kind(config: RunConfig) -> str:
     name = config.numerics.integrator
     assert name in INTEGRATORS
     threaded = "-threaded" if config.partitions > 1 else ""
-    rough = FRICTION if config.particles.friction > 0.0 else ""
+    rough = FRICTION if config.frictional else ""
     return name + threaded + rough + law_suffix(config.numerics.contact_law)
 
 

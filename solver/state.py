@@ -190,7 +190,7 @@ def initial_lattice(config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     u = config.shear_speed
     rows, cols = np.meshgrid(np.arange(1, sc.rows + 1), np.arange(1, sc.cols + 1), indexing="ij")
     n = np.arange(1, config.n_free + 1)
-    spacing = d if sc.polydispersity == 0.0 else config.spacing_d * d
+    spacing = config.spacing_d * d if config.polydisperse else d
     if config.starts_event_driven:  # hard disks may not start in overlap
         spacing = method_choice.hard_spacing(config) * d
     pos = np.column_stack([cols.ravel() * spacing, rows.ravel() * spacing]).astype(float)
@@ -232,7 +232,7 @@ def initial_state(config: RunConfig) -> SolverState:
     d = config.particles.diameter
     if config.starts_event_driven:  # clear of the top row, which lies within jitter d
         top["y"] = (config.scene.rows + 1) * method_choice.hard_spacing(config) * d
-    elif config.scene.polydispersity == 0.0:
+    elif not config.polydisperse:
         top["y"] = (config.scene.rows + 1 - 0.05) * d
     else:  # the top row just touching the largest disk the last row could hold
         spacing = config.spacing_d * d
@@ -240,11 +240,11 @@ def initial_state(config: RunConfig) -> SolverState:
     top["y_ref"] = np.nan  # forces a list build at the first step
     top["ay"] = -config.drive.gravity
     state = new_state(pos, vel, (pair_i, pair_j, n_pairs), top, config.profile_bins)
-    if config.scene.polydispersity > 0.0:
+    if config.polydisperse:
         state = state._replace(radius=initial_radii(config))
     if config.rheology:
         state = state._replace(rheo=np.zeros(config.profile_bins, dtype=rec.RHEO))
-    if config.particles.friction > 0.0:
+    if config.frictional:
         state = state._replace(omega=np.zeros(n), alpha=np.zeros(n), pair_tan=np.zeros(len(pair_i)))
     if config.starts_event_driven:
         state = event_driven_state(state)
