@@ -4,8 +4,6 @@ The replay (a venv, the pip install, `snoflo warmup` compiling every kernel into
 Numba cache) takes about ten minutes of one core and shares nothing with the test session:
 tests/conftest.py starts it as soon as the session has collected its test, so that it runs
 beside the other tests, and tests/test_container.py waits for it and checks what it left.
-It runs at a low priority (nice 15): the tests, which wait on their own compiles, come
-first, and the replay takes the time a core would otherwise idle.
 """
 
 from __future__ import annotations
@@ -23,8 +21,6 @@ ROOT = Path(__file__).resolve().parents[1]
 COPIED = ("pyproject.toml", "README.md", "solver", "storage", "service", "docker")
 #: the test that checks the replay, as its node id ends wherever pytest was started
 TEST_ID = "test_container.py::test_install_steps_replayed_in_a_fresh_venv"
-#: the replay's scheduling priority, below the test session's 0
-NICENESS = 15
 
 
 @dataclass
@@ -72,9 +68,8 @@ def start() -> Replay:
     env.pop("PYTHONPATH", None)
     venv = root / "venv"
     with open(root / "stdout", "w") as out, open(root / "stderr", "w") as err:
-        install = ["sh", str(src / "docker/install.sh"), str(venv), str(src)]
         process = subprocess.Popen(
-            ["nice", "-n", str(NICENESS), *install],
+            ["sh", str(src / "docker/install.sh"), str(venv), str(src)],
             env=env,
             stdout=out,
             stderr=err,
