@@ -227,7 +227,7 @@ class RunConfig(Section):
         k1, k2, m = self.particles.k_load, self.particles.k2, self.particles.mass
         dt = self.law.stable_step(min(0.5 * m, self.block_reduced_mass), k1, k2)
         w = self.scene.polydispersity
-        if w > 0.0:
+        if self.polydisperse:
             dt = min(dt, self.law.stable_step(0.5 * m * (1 - w), k1, k2))
         if self.frictional:
             # 1/m_t = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j = 6/m for two equal uniform disks
