@@ -30,6 +30,7 @@ from .grains import (
     grains_of,
     has,
     pair_law,
+    pair_stiffnesses,
     radius_of,
     reduced_mass,
     spill_torque,
@@ -126,11 +127,11 @@ def _pair_contact(p, pos, top, pair_i, pair_j, hist, prm, n_free, grains):
     dx = min_image(xj - pos[i, 0], prm.period)
     r2 = dx * dx + dy * dy
     h = hist[p]
-    # the stiffnesses of sized disks cost a division: only for the pairs that touch
     reach = contact_distance(grains.radius, i, j, n_free, prm.d)
     if h.s1 >= reach and r2 >= reach * reach:
         return False, 0.0, 0.0, 0.0, reach, False, 0.0, 0.0
-    reach, k1, k2, kt = pair_law(grains.radius, i, j, n_free, prm.d, prm.k1, prm.k2, prm.k_t)
+    k1, k2, kt = pair_stiffnesses(grains.radius, i, j, n_free, prm.d, reach, prm.k1, prm.k2,
+                                  prm.k_t)  # fmt: skip
     s = math.sqrt(r2)
     force, active, lost, h.dmax, h.d0, h.s1, h.s2, h.f = _normal_force(
         grains.zeta, s, h, prm, reach, k1, k2, grains, i, j, n_free, top, dx, dy

@@ -103,14 +103,22 @@ def mass_weighted(radius, i, d, value):
 @inlined
 def pair_law(radius, i, j, n_free, d, k1, k2, kt):
     """(contact distance [m], K1, K2, k_t [N/m]) of pair (i, j): r_i + r_j, and the
-    stiffnesses scaled by the pair's reduced radius against that of two disks of diameter d."""
-    if not has(radius):
-        return d, k1, k2, kt
-    ri = radius[i]
-    rj = radius[j] if j < n_free else 0.5 * d
-    scale = 4.0 * ri * rj / ((ri + rj) * d)
+    stiffnesses of `pair_stiffnesses`."""
     reach = contact_distance(radius, i, j, n_free, d)
-    return reach, k1 * scale, k2 * scale, kt * scale
+    k1, k2, kt = pair_stiffnesses(radius, i, j, n_free, d, reach, k1, k2, kt)
+    return reach, k1, k2, kt
+
+
+@inlined
+def pair_stiffnesses(radius, i, j, n_free, d, reach, k1, k2, kt):
+    """(K1, K2, k_t) [N/m] of pair (i, j) at contact distance `reach` [m]: the stiffnesses
+    scaled by the pair's reduced radius against that of two disks of diameter d (for sized
+    disks a division, which a caller testing for touch first pays only where pairs touch)."""
+    if not has(radius):
+        return k1, k2, kt
+    rj = radius[j] if j < n_free else 0.5 * d
+    scale = 4.0 * radius[i] * rj / (reach * d)
+    return k1 * scale, k2 * scale, kt * scale
 
 
 @inlined

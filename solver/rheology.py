@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .geometry import min_image, partner_position
-from .grains import contact_distance, has, mass_of, pair_law, radius_of
+from .grains import contact_distance, has, mass_of, pair_stiffnesses, radius_of
 from .jit import inlined, internal
 from .outputs import RHEOLOGY_MEASUREMENTS
 
@@ -107,11 +107,13 @@ def _sample_contacts(rheo, st, prm, contacts, weight):
         dx = min_image(xj - pos[i, 0], prm.period)
         dy = yj - pos[i, 1]
         s = math.sqrt(dx * dx + dy * dy)
-        if s >= contact_distance(st.radius, i, j, n_free, prm.d):
+        reach = contact_distance(st.radius, i, j, n_free, prm.d)
+        if s >= reach:
             continue
         nx = dx / s
         ny = dy / s
-        _, _, _, kt = pair_law(st.radius, i, j, n_free, prm.d, prm.k1, prm.k2, prm.k_t)
+        _, _, kt = pair_stiffnesses(st.radius, i, j, n_free, prm.d, reach, prm.k1, prm.k2,
+                                    prm.k_t)  # fmt: skip
         ft = tangential_now(st.pair_tan, st.omega, p, kt)
         fx = fn * nx - ft * ny  # on j
         fy = fn * ny + ft * nx
