@@ -147,9 +147,9 @@ def test_a_multi_contact_across_parts_is_found(chain, multi):
 def test_multi_contact_flags_match_a_count_of_each_bodys_contacts(spacing, parts):
     """The two flags (some body with two or more active contacts; with two or more
     overlaps) against a count of every body's contacts, free and wall, from loose packings
-    to dense ones where a part stops counting once it has set both. The packing is first
-    pressed 1 % lower, so that the Walton-Braun contacts then unload and those within their
-    plastic offset overlap without force: active contacts and overlaps differ."""
+    to dense ones, in one to three parts. The packing is first pressed 1 % lower, so that
+    the Walton-Braun contacts then unload and those within their plastic offset overlap
+    without force: active contacts and overlaps differ."""
     flags = []
     for seed in range(12):
         rng = np.random.default_rng(seed)
